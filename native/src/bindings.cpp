@@ -1,0 +1,168 @@
+// The Python face of the core: arrays in, arrays out, the GIL released for all real work.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "path_tracer.h"
+#include "scene.h"
+
+namespace nb = nanobind;
+using namespace tempera;
+
+namespace {
+
+template <typename T>
+using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
+using NoGil = nb::call_guard<nb::gil_scoped_release>;
+
+template <typename T>
+void require_size(const In<T>& a, size_t n, const char* what) {
+    if (a.size() != n) throw std::invalid_argument(std::string(what) + " has the wrong size");
+}
+
+// The scene plus the numpy arrays it borrows, which this object keeps alive.
+struct PyScene {
+    Scene scene;
+    In<float> positions, normals;
+    In<int32_t> triangles, material_ids;
+
+    PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
+            In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
+            In<float> light_powers, In<float> camera, int width, int height, In<float> world,
+            int max_bounces, float scene_radius)
+        : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
+        size_t T = triangles.size() / 3;
+        require_size(triangles, 3 * T, "triangles");
+        require_size(normals, 9 * T, "normals");
+        require_size(material_ids, T, "material_ids");
+        require_size(camera, 16, "camera");
+        require_size(world, 3, "world");
+        if (lobes.size() % kLobeRecord || materials.size() % kMaterialRecord ||
+            lights.size() % kLightRecord)
+            throw std::invalid_argument("a packed record array has the wrong row size");
+        size_t num_lights = lights.size() / kLightRecord;
+        require_size(light_powers, num_lights, "light_powers");
+        size_t num_materials = materials.size() / kMaterialRecord;
+        size_t num_vertices = positions.size() / 3;
+        const int32_t* tri = triangles.data();
+        for (size_t i = 0; i < 3 * T; ++i)
+            if (tri[i] < 0 || size_t(tri[i]) >= num_vertices)
+                throw std::invalid_argument("a triangle indexes a vertex that does not exist");
+        for (size_t i = 0; i < T; ++i)
+            if (material_ids.data()[i] < 0 || size_t(material_ids.data()[i]) >= num_materials)
+                throw std::invalid_argument("a triangle indexes a material that does not exist");
+        if (width <= 0 || height <= 0) throw std::invalid_argument("the resolution is empty");
+        scene.positions = positions.data();
+        scene.triangles = tri;
+        scene.normals = normals.data();
+        scene.material_ids = material_ids.data();
+        scene.num_triangles = int(T);
+        const float* c = camera.data();
+        Camera& cam = scene.camera;
+        cam.position = load3(c);
+        cam.right = load3(c + 3);
+        cam.up = load3(c + 6);
+        cam.back = load3(c + 9);
+        cam.half_width = c[12];
+        cam.half_height = c[13];
+        cam.shift_x = c[14];
+        cam.shift_y = c[15];
+        cam.width = width;
+        cam.height = height;
+        scene.world = load3(world.data());
+        scene.max_bounces = max_bounces;
+        scene.scene_radius = scene_radius;
+        scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
+                    int(num_materials), lights.data(), int(num_lights), light_powers.data());
+    }
+};
+
+// One worker: a path tracer and its wavefront buffers.
+struct PyPathTracer {
+    nb::object scene_ref;  // keeps the PyScene alive
+    std::unique_ptr<PathTracer> tracer;
+
+    PyPathTracer(nb::object scene_obj, uint64_t seed, int worker, int num_workers, int64_t spp,
+                 int capacity) : scene_ref(scene_obj) {
+        if (capacity <= 0) throw std::invalid_argument("capacity must be positive");
+        if (num_workers <= 0 || worker < 0 || worker >= num_workers)
+            throw std::invalid_argument("worker index out of range");
+        PyScene& ps = nb::cast<PyScene&>(scene_obj);
+        tracer = std::make_unique<PathTracer>(ps.scene, seed, worker, num_workers, spp, capacity);
+    }
+    Wavefront& wf() { return tracer->wavefront(); }
+};
+
+nb::ndarray<nb::numpy, float> rows3(float* p, int n) {
+    size_t shape[2] = {size_t(n), 3};
+    return nb::ndarray<nb::numpy, float>(p, 2, shape, nb::handle());
+}
+
+nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, const Film& f, int channels) {
+    size_t shape[3] = {size_t(f.height()), size_t(f.width()), size_t(channels)};
+    return nb::ndarray<nb::numpy, const double>(v.data(), channels == 1 ? 2 : 3, shape, nb::handle());
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+    m.doc() = "Tempera's native core: scene, path evaluation and integrators.";
+
+    nb::class_<PyScene>(m, "Scene")
+        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
+                      In<float>, In<float>, int, int, In<float>, int, float>(),
+             nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
+             nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
+             nb::arg("max_bounces"), nb::arg("scene_radius"))
+        .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
+        .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
+        .def_prop_ro("num_emissive_triangles",
+                     [](const PyScene& s) { return int(s.scene.emitter_triangles.size()); });
+
+    nb::class_<PyPathTracer>(m, "PathTracer")
+        .def(nb::init<nb::object, uint64_t, int, int, int64_t, int>(), nb::arg("scene"),
+             nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("spp"),
+             nb::arg("capacity"))
+        .def("start", [](PyPathTracer& t) { return t.wf().start(); }, NoGil())
+        .def("intersect_done",
+             [](PyPathTracer& t, In<int32_t> prim) { return t.wf().intersect_done(prim.data(), int(prim.size())); },
+             NoGil())
+        .def("occlusion_done",
+             [](PyPathTracer& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
+             NoGil())
+        .def("stop", [](PyPathTracer& t) { t.tracer->stop(); })
+        .def_prop_ro("ray_origins", [](PyPathTracer& t) { return rows3(t.wf().ray_origins(), t.wf().capacity()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("ray_directions", [](PyPathTracer& t) { return rows3(t.wf().ray_directions(), t.wf().capacity()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_origins", [](PyPathTracer& t) { return rows3(t.wf().shadow_origins(), t.wf().capacity()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_directions", [](PyPathTracer& t) { return rows3(t.wf().shadow_directions(), t.wf().capacity()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_tfar",
+                     [](PyPathTracer& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().shadow_tfar(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, 3); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_sq(), f, 3); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_count", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.count(), f, 1); },
+                     nb::rv_policy::reference_internal)
+        .def("stats", [](PyPathTracer& t) {
+            const WavefrontStats& s = t.wf().stats();
+            nb::dict d;
+            d["rays"] = s.rays;
+            d["shadow_rays"] = s.shadow_rays;
+            d["paths"] = s.paths;
+            d["rejected"] = t.tracer->rejected();
+            return d;
+        });
+}

@@ -1,0 +1,150 @@
+#include "scene.h"
+
+#include <stdexcept>
+
+namespace tempera {
+
+namespace {
+
+Lobe unpack_lobe(const float* r) {
+    Lobe lobe;
+    int kind = int(r[0]);
+    if (kind < 0 || kind > int(LobeKind::Plastic)) throw std::invalid_argument("unknown lobe kind");
+    lobe.kind = LobeKind(kind);
+    lobe.color = load3(r + 1);
+    lobe.alpha = std::max(r[4], 0.f);
+    lobe.ior = r[5];
+    lobe.tint = load3(r + 6);
+    lobe.specular = r[9];
+    if (!(lobe.ior > 0.f)) throw std::invalid_argument("a lobe has an IOR that is not positive");
+    float albedo = luminance(lobe.color);
+    // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
+    if (lobe.kind == LobeKind::Plastic) albedo += 0.04f * lobe.specular;
+    lobe.select_weight = std::max(albedo, 0.f);
+    return lobe;
+}
+
+bool is_smooth(const Lobe& lobe) {
+    return lobe.kind == LobeKind::Diffuse || lobe.kind == LobeKind::Plastic ||
+           lobe.alpha >= kDeltaAlpha;
+}
+
+Lamp unpack_lamp(const float* r) {
+    Lamp lamp;
+    int type = int(r[0]);
+    if (type < 0 || type > int(LampType::AreaEllipse)) throw std::invalid_argument("unknown lamp type");
+    lamp.type = LampType(type);
+    lamp.position = load3(r + 1);
+    lamp.axis = normalize(load3(r + 4));
+    lamp.u = load3(r + 7);
+    lamp.v = load3(r + 10);
+    lamp.emitted = load3(r + 13);
+    lamp.radius = r[16];
+    lamp.spot_cos_half = r[17];
+    lamp.spot_smooth = r[18];
+    lamp.flags = int(r[19]);
+    if (lamp.type == LampType::AreaRect) lamp.area = 4.f * length(cross(lamp.u, lamp.v));
+    if (lamp.type == LampType::AreaEllipse) lamp.area = kPi * length(cross(lamp.u, lamp.v));
+    if (lamp.type == LampType::Sun) lamp.sun_cos_max = std::cos(lamp.radius);
+    return lamp;
+}
+
+}  // namespace
+
+void Scene::build(const float* lobe_records, int num_lobes, const float* material_records,
+                  int num_materials, const float* light_records, int num_lamps,
+                  const float* light_powers) {
+    lobes.clear();
+    for (int i = 0; i < num_lobes; ++i) lobes.push_back(unpack_lobe(lobe_records + i * kLobeRecord));
+    materials.clear();
+    for (int i = 0; i < num_materials; ++i) {
+        const float* r = material_records + i * kMaterialRecord;
+        Material m;
+        m.emission = load3(r);
+        m.first_lobe = int(r[3]);
+        m.num_lobes = int(r[4]);
+        if (m.first_lobe < 0 || m.num_lobes < 0 || m.first_lobe + m.num_lobes > num_lobes)
+            throw std::invalid_argument("a material's lobe range is out of bounds");
+        for (int k = 0; k < m.num_lobes; ++k)
+            m.has_smooth_lobe |= is_smooth(lobes[m.first_lobe + k]);
+        materials.push_back(m);
+    }
+    lamps.clear();
+    std::vector<double> power;
+    for (int i = 0; i < num_lamps; ++i) {
+        lamps.push_back(unpack_lamp(light_records + i * kLightRecord));
+        power.push_back(std::max(double(light_powers[i]), 0.0));
+    }
+    // Emissive triangles join the light distribution, weighted by their two-sided power.
+    emitter_triangles.clear();
+    emitter_area.clear();
+    triangle_emitter.clear();
+    for (int t = 0; t < num_triangles; ++t) {
+        const Material& m = materials[material_ids[t]];
+        float lum = luminance(m.emission);
+        if (!(lum > 0.f)) continue;
+        Vec3 e1 = vertex(t, 1) - vertex(t, 0), e2 = vertex(t, 2) - vertex(t, 0);
+        float area = 0.5f * length(cross(e1, e2));
+        if (!(area > 0.f)) continue;
+        if (triangle_emitter.empty()) triangle_emitter.assign(num_triangles, -1);
+        triangle_emitter[t] = int32_t(emitter_triangles.size());
+        emitter_triangles.push_back(t);
+        emitter_area.push_back(area);
+        power.push_back(double(lum) * area * 2.0 * kPi);
+    }
+    double total = 0;
+    for (double p : power) total += p;
+    light_cdf.assign(power.size(), 1.0);
+    light_pmf.assign(power.size(), 0.f);
+    double running = 0;
+    for (size_t i = 0; i < power.size(); ++i) {
+        // With zero total power every light is equally likely; lights stay finite.
+        double p = total > 0 ? power[i] / total : 1.0 / double(power.size());
+        light_pmf[i] = float(p);
+        running += p;
+        light_cdf[i] = running;
+    }
+    if (!light_cdf.empty()) light_cdf.back() = 1.0;
+}
+
+SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d) {
+    // Möller–Trumbore in double: embree already chose the triangle, we only need t and
+    // barycentrics to full precision. Barycentrics are clamped, not rejected, because the
+    // hit is known to exist.
+    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    double e1[3] = {double(v1.x) - v0.x, double(v1.y) - v0.y, double(v1.z) - v0.z};
+    double e2[3] = {double(v2.x) - v0.x, double(v2.y) - v0.y, double(v2.z) - v0.z};
+    double dd[3] = {d.x, d.y, d.z};
+    double pv[3] = {dd[1] * e2[2] - dd[2] * e2[1], dd[2] * e2[0] - dd[0] * e2[2],
+                    dd[0] * e2[1] - dd[1] * e2[0]};
+    double det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
+    double inv = det != 0.0 ? 1.0 / det : 0.0;
+    double tv[3] = {double(o.x) - v0.x, double(o.y) - v0.y, double(o.z) - v0.z};
+    double b1 = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) * inv;
+    double qv[3] = {tv[1] * e1[2] - tv[2] * e1[1], tv[2] * e1[0] - tv[0] * e1[2],
+                    tv[0] * e1[1] - tv[1] * e1[0]};
+    double b2 = (dd[0] * qv[0] + dd[1] * qv[1] + dd[2] * qv[2]) * inv;
+    double t = (e2[0] * qv[0] + e2[1] * qv[1] + e2[2] * qv[2]) * inv;
+    b1 = std::min(std::max(b1, 0.0), 1.0);
+    b2 = std::min(std::max(b2, 0.0), 1.0 - b1);
+    double b0 = 1.0 - b1 - b2;
+    SurfaceHit h;
+    h.triangle = tri;
+    h.t = float(std::max(t, 0.0));
+    h.b1 = float(b1);
+    h.b2 = float(b2);
+    h.p = Vec3(float(b0 * v0.x + b1 * v1.x + b2 * v2.x), float(b0 * v0.y + b1 * v1.y + b2 * v2.y),
+               float(b0 * v0.z + b1 * v1.z + b2 * v2.z));
+    double ng[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                    e1[0] * e2[1] - e1[1] * e2[0]};
+    double len = std::sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
+    h.ng = len > 0 ? Vec3(float(ng[0] / len), float(ng[1] / len), float(ng[2] / len))
+                   : Vec3(0, 0, 1);
+    const float* n = scene.normals + 9 * size_t(tri);
+    Vec3 ns = load3(n) * float(b0) + load3(n + 3) * float(b1) + load3(n + 6) * float(b2);
+    float ns_len = length(ns);
+    h.ns = ns_len > 0 ? ns / ns_len : h.ng;
+    return h;
+}
+
+}  // namespace tempera

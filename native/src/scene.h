@@ -1,0 +1,99 @@
+// The native scene: views of the exporter's arrays plus the derived data the
+// integrators need (materials, lamps, emissive triangles, light selection).
+// It never copies the big geometry arrays: the Python wrapper keeps them alive.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+#include "camera.h"
+#include "math.h"
+
+namespace tempera {
+
+// Layouts of the packed records that tempera/native_scene.py builds.
+constexpr int kLobeRecord = 16;      // kind, rgb, alpha, ior, tint rgb, specular, ...
+constexpr int kMaterialRecord = 8;   // emission rgb, first lobe, lobe count, ...
+constexpr int kLightRecord = 24;     // see tempera/lights.py
+
+enum class LobeKind : int { Diffuse = 0, Glossy = 1, Glass = 2, Metal = 3, Plastic = 4 };
+
+struct Lobe {
+    LobeKind kind;
+    Vec3 color;          // albedo or specular colour, times the mix weight
+    float alpha;         // GGX alpha = roughness^2; below kDeltaAlpha the lobe is a mirror
+    float ior;
+    Vec3 tint;           // metal: F82 tint
+    float specular;      // plastic: Fresnel scale
+    float select_weight; // how often sampling picks this lobe
+};
+constexpr float kDeltaAlpha = 1e-4f;
+
+struct Material {
+    Vec3 emission;       // two-sided radiance
+    int first_lobe = 0;
+    int num_lobes = 0;
+    bool has_smooth_lobe = false;  // at least one lobe that next-event estimation can use
+};
+
+enum class LampType : int { Sphere = 0, Sun = 1, AreaRect = 2, AreaEllipse = 3 };
+constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2;
+
+struct Lamp {
+    LampType type;
+    Vec3 position, axis, u, v;  // axis: emission direction; u, v: half extents (area)
+    Vec3 emitted;               // L (sphere r > 0, area, sun cone) or I (point) or E (sun)
+    float radius = 0;           // sphere radius or sun half-angle
+    float spot_cos_half = -2;   // spot cone; below -1 means not a spot
+    float spot_smooth = 0;      // smoothstep width in cosine units (0: hard edge)
+    int flags = 0;
+    float area = 0;             // area lamps
+    float sun_cos_max = 1;      // sun: cos of the half-angle
+};
+
+struct Scene {
+    // Geometry, borrowed from numpy arrays.
+    const float* positions = nullptr;
+    const int32_t* triangles = nullptr;
+    const float* normals = nullptr;     // 9 floats per triangle
+    const int32_t* material_ids = nullptr;
+    int num_triangles = 0;
+
+    std::vector<Lobe> lobes;
+    std::vector<Material> materials;
+    std::vector<Lamp> lamps;
+    Camera camera;
+    Vec3 world;                          // constant background radiance
+    int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
+    float scene_radius = 1;
+
+    // Light selection over lamps first, then emissive triangles, proportional to power.
+    std::vector<int32_t> emitter_triangles;
+    std::vector<float> emitter_area;
+    std::vector<double> light_cdf;       // size lamps + emitters, last entry 1
+    std::vector<float> light_pmf;
+    std::vector<int32_t> triangle_emitter;  // triangle -> emitter index, or -1 (only if any)
+
+    int num_lights() const { return int(light_pmf.size()); }
+    bool has_lamps() const { return !lamps.empty(); }
+
+    Vec3 vertex(int tri, int corner) const {
+        return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));
+    }
+    // Builds the lobe/material/lamp tables and the light distribution; throws on bad input.
+    void build(const float* lobe_records, int num_lobes, const float* material_records,
+               int num_materials, const float* light_records, int num_lamps,
+               const float* light_powers);
+};
+
+// A ray's hit, reconstructed in double precision from the triangle embree reported.
+struct SurfaceHit {
+    Vec3 p;           // position from barycentrics
+    Vec3 ng;          // unit geometric normal, as the triangle's winding gives it
+    Vec3 ns;          // unit shading normal, interpolated
+    float t;          // distance along the unit ray direction
+    float b1, b2;     // barycentrics of vertices 1 and 2
+    int triangle;
+};
+SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d);
+
+}  // namespace tempera

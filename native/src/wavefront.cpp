@@ -1,0 +1,164 @@
+#include "wavefront.h"
+
+#include <limits>
+
+#include "bsdf.h"
+#include "lights.h"
+#include "offset_ray.h"
+
+namespace tempera {
+
+namespace {
+constexpr int kRouletteDepth = 3;  // scatterings before Russian roulette may end a path
+}
+
+Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
+    : scene_(scene), capacity_(capacity), source_(source), paths_(capacity),
+      ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_slot_(capacity),
+      shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)), shadow_t_(capacity),
+      shadow_slot_(capacity), shadow_value_(capacity) {
+    finished_.reserve(capacity);
+    restart_.reserve(capacity);
+}
+
+void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
+    float* po = &ray_o_[3 * size_t(num_rays_)];
+    float* pd = &ray_d_[3 * size_t(num_rays_)];
+    po[0] = o.x; po[1] = o.y; po[2] = o.z;
+    pd[0] = d.x; pd[1] = d.y; pd[2] = d.z;
+    ray_slot_[num_rays_++] = slot;
+}
+
+bool Wavefront::begin_path(int slot) {
+    PathState& ps = paths_[slot];
+    if (!source_.start_path(slot, ps.camera)) return false;
+    ps.beta = Vec3(1.f);
+    ps.radiance = Vec3(0.f);
+    ps.depth = 0;
+    ps.bsdf_pdf = 0.f;
+    Vec3 d = scene_.camera.direction(ps.camera.film_x, ps.camera.film_y);
+    push_ray(slot, scene_.camera.origin(d), d);
+    return true;
+}
+
+int Wavefront::start() {
+    num_rays_ = 0;
+    num_shadow_ = 0;
+    finished_.clear();
+    for (int s = 0; s < capacity_; ++s) begin_path(s);
+    return num_rays_;
+}
+
+void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
+    PathState& ps = paths_[slot];
+    SurfaceHit hit;
+    float t_max = std::numeric_limits<float>::infinity();
+    if (tri >= 0) {
+        hit = reconstruct_hit(scene_, tri, o, d);
+        t_max = hit.t;
+    }
+    if (scene_.has_lamps())
+        ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
+                                                         tri < 0, ps.bsdf_pdf);
+    if (tri < 0) {
+        ps.radiance += ps.beta * scene_.world;
+        finished_.push_back(slot);
+        return;
+    }
+    const Material& mat = scene_.materials[scene_.material_ids[tri]];
+    if (!is_black(mat.emission)) {
+        float w = 1.f;
+        if (ps.bsdf_pdf > 0.f)
+            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t, hit.ng));
+        ps.radiance += ps.beta * mat.emission * w;
+    }
+    // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
+    if (ps.depth > scene_.max_bounces || mat.num_lobes == 0) {
+        finished_.push_back(slot);
+        return;
+    }
+    Bsdf bsdf(scene_, mat, hit, -d);
+    int b = ps.depth;
+    float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
+          u_l2 = dim(slot, b, kDimLightV);
+    LightSample ls;
+    if (bsdf.has_smooth_lobe() && sample_light(scene_, hit.p, u_sel, u_l1, u_l2, ls)) {
+        float bsdf_pdf;
+        Vec3 f = bsdf.eval(ls.wi, bsdf_pdf);
+        if (!is_black(f)) {
+            float w = ls.delta ? 1.f : power_heuristic(ls.pdf, bsdf_pdf);
+            Vec3 value = ps.beta * f * ls.radiance * (bsdf.cos_shading(ls.wi) * w / ls.pdf);
+            if (!is_black(value) && is_finite(value)) {
+                Vec3 side = dot(ls.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
+                Vec3 origin = offset_ray_origin(hit.p, side);
+                float tfar = ls.dist;
+                if (ls.on_triangle) {
+                    // Stop short of the emitter, which embree would otherwise report.
+                    Vec3 q = hit.p + ls.wi * ls.dist;
+                    Vec3 back = dot(ls.wi, ls.light_normal) < 0.f ? ls.light_normal : -ls.light_normal;
+                    tfar = dot(offset_ray_origin(q, back) - origin, ls.wi);
+                }
+                if (tfar > 0.f) {
+                    int j = num_shadow_++;
+                    float* so = &shadow_o_[3 * size_t(j)];
+                    float* sd = &shadow_d_[3 * size_t(j)];
+                    so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
+                    sd[0] = ls.wi.x; sd[1] = ls.wi.y; sd[2] = ls.wi.z;
+                    shadow_t_[j] = tfar;
+                    shadow_slot_[j] = slot;
+                    shadow_value_[j] = value;
+                }
+            }
+        }
+    }
+    BsdfSample bs;
+    if (!bsdf.sample(dim(slot, b, kDimLobe), dim(slot, b, kDimBsdfU), dim(slot, b, kDimBsdfV), bs)) {
+        finished_.push_back(slot);
+        return;
+    }
+    ps.beta *= bs.weight;
+    if (ps.depth + 1 >= kRouletteDepth) {
+        float q = std::min(max_component(ps.beta), 1.f);
+        if (!(dim(slot, b, kDimRoulette) < q)) {
+            finished_.push_back(slot);
+            return;
+        }
+        ps.beta = ps.beta / q;
+    }
+    ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
+    ps.depth += 1;
+    Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
+    push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);
+}
+
+int Wavefront::intersect_done(const int32_t* prim, int n) {
+    // Continuation rays are compacted in place: ray i writes to index <= i.
+    int count = std::min(n, num_rays_);
+    stats_.rays += uint64_t(count);
+    num_rays_ = 0;
+    num_shadow_ = 0;
+    for (int i = 0; i < count; ++i) {
+        int slot = ray_slot_[i];
+        Vec3 o = load3(&ray_o_[3 * size_t(i)]), d = load3(&ray_d_[3 * size_t(i)]);
+        shade(slot, prim[i], o, d);
+    }
+    return num_shadow_;
+}
+
+int Wavefront::occlusion_done(const int32_t* occluded, int m) {
+    int count = std::min(m, num_shadow_);
+    stats_.shadow_rays += uint64_t(count);
+    for (int j = 0; j < count; ++j)
+        if (occluded[j] != 0) paths_[shadow_slot_[j]].radiance += shadow_value_[j];  // -1: clear
+    num_shadow_ = 0;
+    for (int slot : finished_) {
+        stats_.paths += 1;
+        source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance);
+    }
+    restart_.swap(finished_);
+    finished_.clear();
+    for (int slot : restart_) begin_path(slot);
+    return num_rays_;
+}
+
+}  // namespace tempera

@@ -1,0 +1,97 @@
+// The wavefront path evaluator: a population of paths that advance one bounce per step,
+// so that each step's rays go to embree as one large batch.
+//
+// One step, driven from Python:
+//   n = start()                       camera rays for every slot
+//   loop:  prim = embree.intersect(rays[:n])
+//          m = intersect_done(prim)   shading, next-event estimation, continuation rays
+//          occ = embree.occluded(shadow_rays[:m])
+//          n = occlusion_done(occ)    shadow results, finished paths, new paths
+//
+// Paths draw their random numbers from a PathSource by dimension, in a fixed layout (the
+// pixel, the filter, then a block per bounce), so that a Metropolis sampler's small
+// mutation perturbs the same decision from one proposal to the next.
+#pragma once
+#include <cstdint>
+#include <vector>
+#include "math.h"
+#include "scene.h"
+
+namespace tempera {
+
+enum SampleDim : int {
+    kDimPixelX = 0, kDimPixelY = 1, kDimFilterX = 2, kDimFilterY = 3,  // 4, 5: lens (reserved)
+    kDimsCamera = 6,
+    // Per bounce, from kDimsCamera + bounce * kDimsPerBounce:
+    kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
+    kDimBsdfV = 5, kDimRoulette = 6,
+    kDimsPerBounce = 7,
+};
+
+struct CameraSample {
+    int pixel = 0;            // the pixel the sample is recorded in
+    float film_x = 0, film_y = 0;  // where its ray crosses the film, in pixels
+};
+
+// Where paths come from and where their results go: the integrators implement this.
+class PathSource {
+  public:
+    virtual ~PathSource() = default;
+    // A new path for this slot, or false when the source has none to give now.
+    virtual bool start_path(int slot, CameraSample& sample) = 0;
+    virtual float sample(int slot, int dim) = 0;
+    // radiance may be non-finite: the source decides how to reject and count it.
+    virtual void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) = 0;
+};
+
+struct WavefrontStats {
+    uint64_t rays = 0, shadow_rays = 0, paths = 0;
+};
+
+class Wavefront {
+  public:
+    Wavefront(const Scene& scene, int capacity, PathSource& source);
+
+    int start();
+    int intersect_done(const int32_t* prim, int n);
+    int occlusion_done(const int32_t* occluded, int m);
+
+    int capacity() const { return capacity_; }
+    int active_rays() const { return num_rays_; }
+    float* ray_origins() { return ray_o_.data(); }
+    float* ray_directions() { return ray_d_.data(); }
+    float* shadow_origins() { return shadow_o_.data(); }
+    float* shadow_directions() { return shadow_d_.data(); }
+    float* shadow_tfar() { return shadow_t_.data(); }
+    const WavefrontStats& stats() const { return stats_; }
+
+  private:
+    struct PathState {
+        CameraSample camera;
+        Vec3 beta, radiance;
+        int depth = 0;        // scattering events so far
+        float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
+    };
+    bool begin_path(int slot);
+    void push_ray(int slot, const Vec3& o, const Vec3& d);
+    void shade(int slot, int tri, const Vec3& o, const Vec3& d);
+    float dim(int slot, int bounce, int k) {
+        return source_.sample(slot, kDimsCamera + bounce * kDimsPerBounce + k);
+    }
+
+    const Scene& scene_;
+    int capacity_;
+    PathSource& source_;
+    std::vector<PathState> paths_;
+    std::vector<float> ray_o_, ray_d_;
+    std::vector<int32_t> ray_slot_;
+    int num_rays_ = 0;
+    std::vector<float> shadow_o_, shadow_d_, shadow_t_;
+    std::vector<int32_t> shadow_slot_;
+    std::vector<Vec3> shadow_value_;
+    int num_shadow_ = 0;
+    std::vector<int32_t> finished_, restart_;  // paths that ended this step
+    WavefrontStats stats_;
+};
+
+}  // namespace tempera
