@@ -1,0 +1,104 @@
+"""Image files through OpenImageIO: float32 RGBA EXR with metadata, and sRGB PNG.
+
+Arrays here are (H, W, C) with row 0 at the top of the image, OpenImageIO's orientation.
+OpenImageIO ships inside the bpy wheel without being on sys.path; `openimageio()` finds it.
+"""
+from __future__ import annotations
+
+import glob
+import importlib.util
+import json
+import os
+import sys
+
+import numpy as np
+
+
+def openimageio():
+    """Import OpenImageIO: a standalone install, or the copy bundled inside bpy."""
+    try:
+        import OpenImageIO
+        return OpenImageIO
+    except ImportError:
+        pass
+    spec = importlib.util.find_spec("bpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError("OpenImageIO is not installed, and no bpy package bundles it")
+    for root in spec.submodule_search_locations:
+        pattern = os.path.join(root, "*", "python", "lib", "python3*", "site-packages")
+        for path in sorted(glob.glob(pattern)):
+            if os.path.isdir(os.path.join(path, "OpenImageIO")):
+                sys.path.append(path)
+                import OpenImageIO
+                return OpenImageIO
+    raise ImportError("bpy is installed but its bundled OpenImageIO was not found")
+
+
+def _write(path: str, pixels: np.ndarray, fmt, channel_names=None, metadata=None) -> None:
+    oiio = openimageio()
+    h, w, c = pixels.shape
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if channel_names:
+        spec.channelnames = tuple(channel_names)
+    for key, value in (metadata or {}).items():
+        if isinstance(value, bool):
+            value = int(value)
+        if isinstance(value, (int, np.integer)) and abs(int(value)) < 2**31:
+            spec.attribute(key, int(value))
+        elif isinstance(value, (float, np.floating)):
+            spec.attribute(key, float(value))
+        elif isinstance(value, str):
+            spec.attribute(key, value)
+        else:
+            spec.attribute(key, json.dumps(value))
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    out = oiio.ImageOutput.create(path)
+    if out is None:
+        raise OSError(f"cannot write '{path}': {oiio.geterror()}")
+    try:
+        if not out.open(path, spec) or not out.write_image(pixels):
+            raise OSError(f"cannot write '{path}': {out.geterror()}")
+    finally:
+        out.close()
+
+
+def write_exr(path: str, rgba: np.ndarray, metadata=None, extra=None) -> None:
+    """Float32 RGBA EXR. extra: {name: (H, W, k) array} written as further channels."""
+    channels = [np.asarray(rgba, np.float32)]
+    names = ["R", "G", "B", "A"]
+    for name, arr in (extra or {}).items():
+        arr = np.asarray(arr, np.float32)
+        arr = arr[..., None] if arr.ndim == 2 else arr
+        channels.append(arr)
+        names += [f"{name}.{c}" for c in "RGBA"[:arr.shape[2]]]
+    pixels = np.ascontiguousarray(np.concatenate(channels, axis=2))
+    _write(path, pixels, openimageio().FLOAT, names, metadata)
+
+
+def read_exr(path: str):
+    """(pixels (H, W, C) float32, channel names, metadata dict)."""
+    oiio = openimageio()
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise OSError(f"cannot read '{path}': {oiio.geterror()}")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(oiio.FLOAT)
+        meta = {a.name: a.value for a in spec.extra_attribs}
+        return np.asarray(pixels, np.float32), list(spec.channelnames), meta
+    finally:
+        inp.close()
+
+
+def linear_to_srgb(x: np.ndarray) -> np.ndarray:
+    x = np.clip(np.nan_to_num(x, nan=0.0, posinf=1.0), 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def write_png(path: str, rgba: np.ndarray) -> None:
+    """8-bit sRGB PNG with Blender's 'Standard' view transform (a plain sRGB curve)."""
+    rgb = linear_to_srgb(np.asarray(rgba, np.float64)[..., :3])
+    alpha = np.clip(np.asarray(rgba, np.float64)[..., 3:4], 0.0, 1.0)
+    pixels = np.concatenate([rgb, alpha], axis=2)
+    _write(path, np.ascontiguousarray((pixels * 255.0 + 0.5).astype(np.uint8)),
+           openimageio().UINT8)

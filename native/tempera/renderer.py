@@ -1,0 +1,221 @@
+"""Runs a render: one worker thread per core, each driving its own wavefront.
+
+Every worker owns a native integrator and its ray buffers. Its loop alternates native
+calls and embree calls, and both release the GIL, so the threads run in parallel.
+Films stay per worker and are merged only when a snapshot is taken.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import _core
+from .native_scene import NativeScene
+from .scene_data import SceneData, SceneError
+
+ALGORITHMS = ("pt", "pssmlt", "remlt")
+AVAILABLE_ALGORITHMS = ("pt",)
+
+
+@dataclass
+class RenderSettings:
+    algorithm: str = "pt"
+    spp: int | None = None          # samples per pixel; None with time: a time budget
+    time: float | None = None       # seconds
+    seed: int = 0
+    threads: int = 0                # 0: one per core
+    max_bounces: int | None = None  # None: the scene's (Cycles' max_bounces meaning)
+    batch: int = 4096               # paths in flight per worker
+
+    def validate(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise SceneError(f"unknown algorithm '{self.algorithm}' (choose from {', '.join(ALGORITHMS)})")
+        if self.algorithm not in AVAILABLE_ALGORITHMS:
+            raise SceneError(f"algorithm '{self.algorithm}' is not available yet")
+        if self.spp is not None and self.spp <= 0:
+            raise SceneError(f"spp must be positive, got {self.spp}")
+        if self.time is not None and not (self.time > 0):
+            raise SceneError(f"time must be positive, got {self.time}")
+        if self.spp is None and self.time is None:
+            raise SceneError("give a sample count (spp) or a time budget")
+        if self.threads < 0:
+            raise SceneError(f"threads must be 0 (all cores) or positive, got {self.threads}")
+        if self.max_bounces is not None and self.max_bounces < 0:
+            raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
+        if self.batch <= 0:
+            raise SceneError("batch must be positive")
+
+    @property
+    def num_threads(self) -> int:
+        return self.threads or os.cpu_count() or 1
+
+
+@dataclass
+class Snapshot:
+    image: np.ndarray      # (H, W, 4) float32 RGBA, row 0 at the top
+    variance: np.ndarray   # (H, W, 3) float32 variance of each pixel's mean
+    samples: int           # paths recorded
+
+
+class Renderer:
+    """Render one SceneData. Use run() to block, or start()/snapshot()/wait()/cancel()."""
+
+    def __init__(self, data: SceneData, settings: RenderSettings):
+        settings.validate()
+        if settings.max_bounces is not None:
+            data.max_bounces = settings.max_bounces
+        self.settings = settings
+        self.scene = NativeScene(data)
+        n = settings.num_threads
+        spp = settings.spp or 0
+        self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
+                                         num_workers=n, spp=spp, capacity=settings.batch)
+                        for w in range(n)]
+        self._threads: list[threading.Thread] = []
+        self._errors: list[BaseException] = []
+        self._start_time = None
+        self._end_time = None
+        self._cancelled = False
+
+    # -- running ---------------------------------------------------------------------
+    def start(self) -> None:
+        self._start_time = time.perf_counter()
+        self._threads = [threading.Thread(target=self._work, args=(w,), daemon=True,
+                                          name=f"tempera-worker-{i}")
+                         for i, w in enumerate(self.workers)]
+        for t in self._threads:
+            t.start()
+
+    def _work(self, worker) -> None:
+        try:
+            self._drive(worker)
+        except BaseException as e:  # surfaced by wait(); other workers are told to stop
+            self._errors.append(e)
+            self.cancel()
+
+    def _drive(self, worker) -> None:
+        embree = self.scene.embree
+        o, d = worker.ray_origins, worker.ray_directions
+        so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
+        no_occlusion = np.zeros(0, np.int32)
+        deadline = None if self.settings.time is None else self._start_time + self.settings.time
+        stopped = False
+        n = worker.start()
+        while n:
+            prim = embree.run(o[:n], d[:n])
+            m = worker.intersect_done(prim.astype(np.int32, copy=False))
+            if m:
+                occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
+                occluded = occluded.astype(np.int32, copy=False)
+            else:
+                occluded = no_occlusion
+            n = worker.occlusion_done(occluded)
+            if not stopped and (self._cancelled or
+                                (deadline is not None and time.perf_counter() >= deadline)):
+                worker.stop()  # paths in flight finish their last bounces
+                stopped = True
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """True when every worker has finished. Re-raises a worker's exception."""
+        end = None if timeout is None else time.perf_counter() + timeout
+        for t in self._threads:
+            t.join(None if end is None else max(0.0, end - time.perf_counter()))
+        done = not any(t.is_alive() for t in self._threads)
+        if done and self._end_time is None:
+            self._end_time = time.perf_counter()
+        if self._errors:
+            raise self._errors[0]
+        return done
+
+    def cancel(self) -> None:
+        self._cancelled = True
+        for w in self.workers:
+            w.stop()
+
+    def run(self, progress=None, interval: float = 0.5) -> Snapshot:
+        """Render to the end; progress(fraction, renderer) is called every interval seconds."""
+        self.start()
+        while not self.wait(interval):
+            if progress:
+                progress(self.progress(), self)
+        if progress:
+            progress(1.0, self)
+        return self.snapshot()
+
+    # -- results ---------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        h, w = self.scene.height, self.scene.width
+        total = np.zeros((h, w, 3))
+        total_sq = np.zeros((h, w, 3))
+        count = np.zeros((h, w))
+        for worker in self.workers:
+            total += worker.film_sum
+            total_sq += worker.film_sum_sq
+            count += worker.film_count
+        n = np.maximum(count, 1.0)[..., None]
+        mean = total / n
+        # Variance of the mean: the sample variance over n, 0 where a pixel has < 2 samples.
+        var = np.maximum(total_sq / n - mean * mean, 0.0) / np.maximum(n - 1.0, 1.0)
+        var[count < 2] = 0.0
+        image = np.empty((h, w, 4), np.float32)
+        image[..., :3] = mean
+        image[..., 3] = 1.0
+        # The guards upstream reject non-finite paths; this keeps the promise absolute.
+        np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        return Snapshot(image, var.astype(np.float32), int(count.sum()))
+
+    @property
+    def elapsed(self) -> float:
+        if self._start_time is None:
+            return 0.0
+        end = self._end_time if self._end_time is not None else time.perf_counter()
+        return end - self._start_time
+
+    def progress(self) -> float:
+        s = self.settings
+        fractions = []
+        if s.time is not None:
+            fractions.append(self.elapsed / s.time)
+        if s.spp is not None:
+            done = sum(w.stats()["paths"] for w in self.workers)
+            fractions.append(done / (s.spp * self.scene.width * self.scene.height))
+        return float(min(1.0, max(fractions)))
+
+    def stats(self) -> dict:
+        totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
+        for w in self.workers:
+            for k, v in w.stats().items():
+                totals[k] += int(v)
+        elapsed = max(self.elapsed, 1e-9)
+        traced = totals["rays"] + totals["shadow_rays"]
+        pixels = self.scene.width * self.scene.height
+        return {
+            "algorithm": self.settings.algorithm,
+            "elapsed": self.elapsed,
+            "threads": len(self.workers),
+            "samples": totals["paths"],
+            "spp": totals["paths"] / pixels,
+            "rays": traced,
+            "camera_and_bounce_rays": totals["rays"],
+            "shadow_rays": totals["shadow_rays"],
+            "rejected_paths": totals["rejected"],
+            "samples_per_second": totals["paths"] / elapsed,
+            "rays_per_second": traced / elapsed,
+            "cancelled": self._cancelled,
+        }
+
+    def settings_dict(self) -> dict:
+        d = asdict(self.settings)
+        d["max_bounces"] = self.scene.data.max_bounces
+        d["threads"] = len(self.workers)
+        return d
+
+
+def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:
+    r = Renderer(data, settings)
+    snap = r.run(progress)
+    return snap, r.stats()
