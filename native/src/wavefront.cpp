@@ -91,19 +91,24 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
             if (!is_black(value) && is_finite(value)) {
                 Vec3 side = dot(ls.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
                 Vec3 origin = offset_ray_origin(hit.p, side);
+                Vec3 dir = ls.wi;
                 float tfar = ls.dist;
                 if (ls.on_triangle) {
-                    // Stop short of the emitter, which embree would otherwise report.
+                    // Aim at the emitter point lifted off its surface, and stop there: a ray
+                    // aimed at the surface point from the lifted origin would cross the
+                    // emitter's plane early at grazing angles and report it as a blocker.
                     Vec3 q = hit.p + ls.wi * ls.dist;
                     Vec3 back = dot(ls.wi, ls.light_normal) < 0.f ? ls.light_normal : -ls.light_normal;
-                    tfar = dot(offset_ray_origin(q, back) - origin, ls.wi);
+                    Vec3 span = offset_ray_origin(q, back) - origin;
+                    tfar = length(span);
+                    dir = span / tfar;
                 }
-                if (tfar > 0.f) {
+                if (tfar > 0.f && std::isfinite(dir.x)) {
                     int j = num_shadow_++;
                     float* so = &shadow_o_[3 * size_t(j)];
                     float* sd = &shadow_d_[3 * size_t(j)];
                     so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
-                    sd[0] = ls.wi.x; sd[1] = ls.wi.y; sd[2] = ls.wi.z;
+                    sd[0] = dir.x; sd[1] = dir.y; sd[2] = dir.z;
                     shadow_t_[j] = tfar;
                     shadow_slot_[j] = slot;
                     shadow_value_[j] = value;
