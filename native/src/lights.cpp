@@ -14,13 +14,24 @@ inline float smoothstep01(float x) {
     return x * x * (3.f - 2.f * x);
 }
 
-// Cycles' spot cone: 1 inside, 0 outside, a smoothstep across the blend region.
-// dir_from_lamp: unit direction from the lamp's centre towards the lit point.
-inline float spot_attenuation(const Lamp& lamp, const Vec3& dir_from_lamp) {
+// Cycles' spot cone: a smoothstep across the blend region, in the spot's own frame so that
+// non-uniform object scale squashes the cone. w: unit direction from the emitting point
+// towards the lit point. Power is the point lamp's: the cone only removes light.
+inline float spot_attenuation(const Lamp& lamp, const Vec3& w) {
     if (lamp.spot_cos_half < -1.f) return 1.f;
-    float c = dot(dir_from_lamp, lamp.axis);
-    if (lamp.spot_smooth <= 0.f) return c > lamp.spot_cos_half ? 1.f : 0.f;
-    return smoothstep01((c - lamp.spot_cos_half) / lamp.spot_smooth);
+    Vec3 local(lamp.spot_scale_u * dot(w, lamp.u), lamp.spot_scale_v * dot(w, lamp.v), dot(w, lamp.axis));
+    float len = length(local);
+    if (!(len > 0.f)) return 0.f;
+    float c = local.z / len;
+    return smoothstep01((c - lamp.spot_cos_half) * lamp.spot_smooth);
+}
+
+// An area lamp's spread: radiance falls off with the emission angle and is renormalised so
+// the power stays pi A L. cos_emit: cosine between the axis and the emitted direction.
+inline float spread_attenuation(const Lamp& lamp, float cos_emit) {
+    if (lamp.tan_half_spread < 0.f) return 1.f;
+    float tan_a = safe_sqrt(1.f - cos_emit * cos_emit) / std::max(cos_emit, 1e-12f);
+    return std::max((lamp.tan_half_spread - tan_a) * lamp.spread_norm, 0.f);
 }
 
 // Uniform direction in the cone of directions within acos(cos_max) of axis.
@@ -35,6 +46,25 @@ inline float one_minus_cos_cap(float r, float d) {
     return s2 / (1.f + safe_sqrt(1.f - s2));
 }
 inline float cone_pdf(float one_minus_cos) { return 1.f / (2.f * kPi * one_minus_cos); }
+
+// 1 - cos(alpha) for a facing disk of radius r at distance d: tan(alpha) = r / d.
+inline float one_minus_cos_disk(float r, float d) {
+    float h = std::sqrt(d * d + r * r);
+    return r * r / (h * (h + d));
+}
+
+// A soft-falloff lamp's disk faces the point o: plane through the centre, normal towards o.
+inline float intersect_facing_disk(const Vec3& c, float r, const Vec3& o, const Vec3& d) {
+    Vec3 n = o - c;
+    float dist = length(n);
+    if (!(dist > 0.f)) return kInfinity;
+    n = n / dist;
+    float denom = -dot(d, n);
+    if (denom <= 0.f) return kInfinity;
+    float t = dist / denom;
+    Vec3 q = o + d * t - c;
+    return dot(q, q) <= r * r ? t : kInfinity;
+}
 
 // Nearest intersection of a ray with a sphere, beyond 0; kInfinity if none.
 inline float intersect_sphere(const Vec3& c, float r, const Vec3& o, const Vec3& d) {
@@ -66,6 +96,7 @@ float lamp_direction_pdf(const Lamp& lamp, const Vec3& o, const Vec3& d, float t
     switch (lamp.type) {
         case LampType::Sphere: {
             float dist = length(lamp.position - o);
+            if (lamp.soft()) return cone_pdf(one_minus_cos_disk(lamp.radius, dist));
             if (dist <= lamp.radius) {  // inside: the lamp was sampled by area
                 Vec3 n = normalize(o + d * t - lamp.position);
                 return t * t / (std::fabs(dot(n, d)) * 4.f * kPi * lamp.radius * lamp.radius);
@@ -79,40 +110,52 @@ float lamp_direction_pdf(const Lamp& lamp, const Vec3& o, const Vec3& d, float t
     }
 }
 
-// Radiance leaving a lamp towards point p along -d.
+// Radiance a lamp sends to point p_lit along the ray p_lit + t d that reaches it.
 Vec3 lamp_radiance(const Lamp& lamp, const Vec3& p_lit, const Vec3& d) {
-    (void)d;
-    if (lamp.type == LampType::Sphere)
-        return lamp.emitted * spot_attenuation(lamp, normalize(p_lit - lamp.position));
-    if (lamp.type == LampType::Sun) {
-        float one_minus_cos = 1.f - lamp.sun_cos_max;
-        // Radiance that gives irradiance E across the cone: E / (pi sin^2 theta).
-        float sin2 = one_minus_cos * (1.f + lamp.sun_cos_max);
-        return lamp.emitted / (kPi * sin2);
+    switch (lamp.type) {
+        case LampType::Sphere: {
+            if (lamp.spot_cos_half < -1.f) return lamp.emitted;
+            // Inside a sphere-mode spot Cycles skips the cone; otherwise evaluate it along the
+            // direction from the emitting point to the lit point.
+            if (!lamp.soft() && length(p_lit - lamp.position) <= lamp.radius) return lamp.emitted;
+            return lamp.emitted * spot_attenuation(lamp, -d);
+        }
+        case LampType::Sun: {
+            // Uniform radiance over the cone that gives irradiance E: E / (pi sin^2 h).
+            float sin2 = (1.f - lamp.sun_cos_max) * (1.f + lamp.sun_cos_max);
+            return lamp.emitted / (kPi * sin2);
+        }
+        default:
+            return lamp.emitted * spread_attenuation(lamp, -dot(d, lamp.axis));
     }
-    return lamp.emitted;
 }
 
 bool sample_lamp(const Lamp& lamp, const Vec3& p, float u1, float u2, LightSample& out) {
     out.on_triangle = false;
+    out.delta = false;
     switch (lamp.type) {
         case LampType::Sphere: {
             Vec3 to_c = lamp.position - p;
             float dist = length(to_c);
             if (!(dist > 0.f)) return false;
+            Vec3 axis = to_c / dist;
             if (lamp.radius <= 0.f) {  // a point lamp: radiant intensity over distance squared
-                out.wi = to_c / dist;
+                out.wi = axis;
                 out.dist = dist;
-                out.radiance = lamp.emitted * (spot_attenuation(lamp, -out.wi) / (dist * dist));
+                out.radiance = lamp.emitted * (spot_attenuation(lamp, -axis) / (dist * dist));
                 out.pdf = 1.f;
                 out.delta = true;
                 return true;
             }
-            if (dist <= lamp.radius) {  // inside the sphere: sample its surface by area
+            if (lamp.soft()) {  // the facing disk: a cone with tan(alpha) = r / d
+                float omc = one_minus_cos_disk(lamp.radius, dist);
+                out.wi = sample_cone(axis, 1.f - omc, u1, u2);
+                out.dist = dist / std::max(dot(out.wi, axis), 1e-6f);
+                out.pdf = cone_pdf(omc);
+            } else if (dist <= lamp.radius) {  // inside the sphere: sample its surface by area
                 float z = 1.f - 2.f * u1, r = safe_sqrt(1.f - z * z), phi = 2.f * kPi * u2;
                 Vec3 n(r * std::cos(phi), r * std::sin(phi), z);
-                Vec3 q = lamp.position + n * lamp.radius;
-                Vec3 w = q - p;
+                Vec3 w = lamp.position + n * lamp.radius - p;
                 float d2 = dot(w, w), dl = std::sqrt(d2);
                 if (!(dl > 0.f)) return false;
                 out.wi = w / dl;
@@ -120,13 +163,12 @@ bool sample_lamp(const Lamp& lamp, const Vec3& p, float u1, float u2, LightSampl
                 out.pdf = d2 / (std::fabs(dot(n, out.wi)) * 4.f * kPi * lamp.radius * lamp.radius);
             } else {
                 float omc = one_minus_cos_cap(lamp.radius, dist);
-                out.wi = sample_cone(to_c / dist, 1.f - omc, u1, u2);
+                out.wi = sample_cone(axis, 1.f - omc, u1, u2);
                 float t = intersect_sphere(lamp.position, lamp.radius, p, out.wi);
-                out.dist = std::isinf(t) ? std::sqrt(std::max(dist * dist - lamp.radius * lamp.radius, 0.f)) : t;
+                out.dist = std::isinf(t) ? safe_sqrt(dist * dist - lamp.radius * lamp.radius) : t;
                 out.pdf = cone_pdf(omc);
             }
             out.radiance = lamp_radiance(lamp, p, out.wi);
-            out.delta = false;
             return true;
         }
         case LampType::Sun: {
@@ -141,7 +183,6 @@ bool sample_lamp(const Lamp& lamp, const Vec3& p, float u1, float u2, LightSampl
             out.wi = sample_cone(-lamp.axis, lamp.sun_cos_max, u1, u2);
             out.radiance = lamp_radiance(lamp, p, out.wi);
             out.pdf = cone_pdf(1.f - lamp.sun_cos_max);
-            out.delta = false;
             return true;
         }
         default: {
@@ -154,20 +195,19 @@ bool sample_lamp(const Lamp& lamp, const Vec3& p, float u1, float u2, LightSampl
                 a = r * std::cos(phi);
                 b = r * std::sin(phi);
             }
-            Vec3 q = lamp.position + lamp.u * a + lamp.v * b;
-            Vec3 w = q - p;
+            Vec3 w = lamp.position + lamp.u * a + lamp.v * b - p;
             float d2 = dot(w, w), dl = std::sqrt(d2);
             if (!(dl > 0.f)) return false;
             out.wi = w / dl;
             float cos_l = -dot(out.wi, lamp.axis);
             if (cos_l <= 0.f) return false;  // behind the emitting face
             out.dist = dl;
-            out.radiance = lamp.emitted;
+            out.radiance = lamp_radiance(lamp, p, out.wi);
             out.pdf = d2 / (cos_l * lamp.area);
-            out.delta = false;
             return true;
         }
     }
+    return false;
 }
 
 }  // namespace
@@ -228,7 +268,8 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
         float t;
         if (lamp.type == LampType::Sphere) {
             if (lamp.radius <= 0.f) continue;
-            t = intersect_sphere(lamp.position, lamp.radius, o, d);
+            t = lamp.soft() ? intersect_facing_disk(lamp.position, lamp.radius, o, d)
+                            : intersect_sphere(lamp.position, lamp.radius, o, d);
             if (!(t < t_max)) continue;
         } else if (lamp.type == LampType::Sun) {
             if (!escaped || lamp.sun_cos_max >= 1.f || dot(d, -lamp.axis) < lamp.sun_cos_max) continue;

@@ -43,6 +43,16 @@ Lamp unpack_lamp(const float* r) {
     lamp.spot_cos_half = r[17];
     lamp.spot_smooth = r[18];
     lamp.flags = int(r[19]);
+    if (lamp.type == LampType::Sphere && lamp.spot_cos_half >= -1.f) {
+        lamp.u = normalize(lamp.u);
+        lamp.v = normalize(lamp.v);
+        lamp.spot_scale_u = r[20];
+        lamp.spot_scale_v = r[21];
+    }
+    if (lamp.type == LampType::AreaRect || lamp.type == LampType::AreaEllipse) {
+        lamp.tan_half_spread = r[20];
+        lamp.spread_norm = r[21];
+    }
     if (lamp.type == LampType::AreaRect) lamp.area = 4.f * length(cross(lamp.u, lamp.v));
     if (lamp.type == LampType::AreaEllipse) lamp.area = kPi * length(cross(lamp.u, lamp.v));
     if (lamp.type == LampType::Sun) lamp.sun_cos_max = std::cos(lamp.radius);

@@ -36,16 +36,23 @@ struct Material {
 };
 
 enum class LampType : int { Sphere = 0, Sun = 1, AreaRect = 2, AreaEllipse = 3 };
-constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2;
+constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2, kLampSoftFalloff = 4;
 
 struct Lamp {
     LampType type;
-    Vec3 position, axis, u, v;  // axis: emission direction; u, v: half extents (area)
+    Vec3 position, axis, u, v;  // axis: emission direction; u, v: half extents (area) or
+                                // the spot's unit frame axes
     Vec3 emitted;               // L (sphere r > 0, area, sun cone) or I (point) or E (sun)
     float radius = 0;           // sphere radius or sun half-angle
     float spot_cos_half = -2;   // spot cone; below -1 means not a spot
-    float spot_smooth = 0;      // smoothstep width in cosine units (0: hard edge)
+    float spot_smooth = 0;      // smoothstep scale k: (cos - cos_half) * k runs over [0, 1]
+    float spot_scale_u = 1, spot_scale_v = 1;  // non-uniform object scale squashes the cone
+    float tan_half_spread = -1; // area spread; below 0 means 180 degrees (no attenuation)
+    float spread_norm = 0;      // keeps the area lamp's power under spread
     int flags = 0;
+    // With soft falloff, Cycles renders a point/spot lamp as a disk of radius r that
+    // always faces the shading point (so it has no inside), instead of a sphere.
+    bool soft() const { return (flags & kLampSoftFalloff) && radius > 0.f; }
     float area = 0;             // area lamps
     float sun_cos_max = 1;      // sun: cos of the half-angle
 };
