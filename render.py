@@ -79,7 +79,7 @@ def main():
     if not scene_from_blender and not os.path.isfile(args.scene):
         fail(f"no such file: {args.scene}", 2)
     import bpy
-    from addon.export import export_scene
+    from addon.export.render_depsgraph import export_for_render
     from tempera.image_io import write_exr, write_png
     from tempera.renderer import Renderer, RenderSettings
     from tempera.scene_data import SceneError
@@ -95,7 +95,7 @@ def main():
                               seed=args.seed, threads=args.threads, max_bounces=args.max_depth)
     t0 = time.perf_counter()
     try:
-        data = export_scene(bpy.context.evaluated_depsgraph_get())
+        data = export_for_render(bpy.context.scene)
         export_seconds = time.perf_counter() - t0
         for w in data.warnings:
             sys.stderr.write(f"render.py: warning: {w}\n")

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon.export import export_scene
+from addon.export.render_depsgraph import export_for_render
 from tempera.image_io import read_exr
 from tempera.metrics import compare
 from tempera.renderer import Renderer, RenderSettings
@@ -34,7 +34,7 @@ def load_reference(name):
 
 def render_tempera(name, spp=SPP, seed=7):
     bpy.ops.wm.open_mainfile(filepath=str(SCENES / f"{name}.blend"), load_ui=False)
-    data = export_scene(bpy.context.evaluated_depsgraph_get())
+    data = export_for_render(bpy.context.scene)
     snap = Renderer(data, RenderSettings(spp=spp, seed=seed)).run()
     return snap
 

@@ -62,7 +62,7 @@ class Light:
 class Lobe:
     """One BSDF lobe of a material; a material's BSDF is the sum of its lobes."""
     kind: str                     # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic'
-    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour, times any mix weight
+    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour (the mix weight is separate)
     roughness: float = 0.0        # Blender roughness; alpha = roughness^2
     ior: float = 1.5              # glass, plastic
     tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint (Principled 'Specular Tint')

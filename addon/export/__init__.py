@@ -1,0 +1,86 @@
+"""The exporter: an evaluated Blender depsgraph → tempera.SceneData.
+
+This package is the only place that knows Blender's data model; nothing past
+export_scene() holds a bpy object.
+
+What is exported is what the given depsgraph says is visible. A render depsgraph (the one
+RenderEngine.render receives) already leaves out objects and collections that are disabled
+for rendering or excluded from the view layer, and marks hidden instancers with show_self.
+Object.visible_get() is not used: it answers for the viewport, not for the render.
+"""
+import numpy as np
+
+from tempera import SceneData
+
+from .camera import export_camera
+from .geometry import GeometryCollector
+from .lights import export_light
+from .materials import MaterialTable
+from .warning_log import WarningLog
+from .world import export_world
+
+__all__ = ["export_scene", "ExportCancelled"]
+
+# Object types Cycles renders that Tempera cannot yet; everything else that is not a mesh or
+# a light (cameras, empties, armatures...) renders nothing anyway.
+UNSUPPORTED_TYPES = {'CURVES', 'POINTCLOUD', 'VOLUME', 'GREASEPENCIL'}
+
+
+class ExportCancelled(Exception):
+    """test_break() asked to stop during the export."""
+
+
+def export_scene(depsgraph, *, test_break=None) -> SceneData:
+    scene = depsgraph.scene
+    log = WarningLog()
+    camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
+    materials = MaterialTable()
+    geometry = GeometryCollector(materials, log)
+    lights = []
+
+    for inst in depsgraph.object_instances:
+        if test_break is not None and test_break():
+            raise ExportCancelled("export cancelled")
+        if not inst.show_self:
+            continue
+        ob = inst.object
+        if ob.type == 'MESH':
+            # Copy now: the iterator reuses this memory for the next instance.
+            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst))
+        elif ob.type == 'LIGHT':
+            light = export_light(ob, np.array(inst.matrix_world, np.float64), log)
+            if light is not None:
+                lights.append(light)
+        elif ob.type in UNSUPPORTED_TYPES:
+            log.add(f"object '{ob.name}': {ob.type.lower()} objects are not supported; skipped")
+        # Curve, surface, text and metaball objects need nothing here: since Blender 3.0 the
+        # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
+
+    arrays = geometry.bake()
+    return SceneData(
+        positions=arrays['positions'],
+        triangles=arrays['triangles'],
+        normals=arrays['normals'],
+        material_ids=arrays['material_ids'],
+        uvs=arrays['uvs'],
+        objects=arrays['objects'],
+        materials=materials.translate(log),
+        camera=camera,
+        lights=lights,
+        world=export_world(depsgraph.scene_eval.world, log),
+        max_bounces=_max_bounces(scene),
+        warnings=log.messages,
+    )
+
+
+def _instance_name(inst) -> str:
+    """The object's name, with its instancer's when it comes from a collection or particles."""
+    ob, parent = inst.object, inst.parent
+    if inst.is_instance and parent is not None and parent.name != ob.name:
+        return f"{parent.name}/{ob.name}"
+    return ob.name
+
+
+def _max_bounces(scene) -> int:
+    cycles = getattr(scene, 'cycles', None)
+    return int(cycles.max_bounces) if cycles is not None else 8

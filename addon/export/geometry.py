@@ -1,0 +1,233 @@
+"""Evaluated meshes → world-space triangle arrays.
+
+Two phases keep memory flat and the work vectorised:
+1. `add()` reads each distinct mesh once into local-space arrays (foreach_get into
+   preallocated float32/int32 buffers) and records every instance as a matrix.
+2. `bake()` allocates the final arrays once and writes every instance into its slice,
+   transforming all instances of one mesh together.
+"""
+from collections import deque
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+# Instances of one mesh are transformed in batches of about this many triangles,
+# which bounds the float64 temporaries.
+BATCH_TRIANGLES = 1 << 20
+
+
+@dataclass
+class MeshArrays:
+    """One evaluated mesh in its own space, split into triangles."""
+    positions: np.ndarray     # (V, 3) float32
+    triangles: np.ndarray     # (T, 3) int32 into positions
+    normals: np.ndarray       # (T, 3, 3) float32, Blender's corner normals
+    uvs: np.ndarray | None    # (T, 3, 2) float32
+    slots: np.ndarray         # (T,) int32 material slot per triangle
+    used_slots: np.ndarray    # the distinct values of slots
+
+    @property
+    def num_triangles(self) -> int:
+        return len(self.triangles)
+
+
+def read_mesh(mesh) -> MeshArrays:
+    """Copy a mesh's triangles out of Blender through the foreach_get fast paths."""
+    positions = np.empty(len(mesh.vertices) * 3, np.float32)
+    mesh.attributes['position'].data.foreach_get('vector', positions)
+
+    tris = mesh.loop_triangles
+    corners = np.empty(len(tris) * 3, np.int32)        # corner (loop) ids, 3 per triangle
+    tris.foreach_get('loops', corners)
+
+    corner_vert = np.empty(len(mesh.loops), np.int32)
+    attribute = mesh.attributes.get('.corner_vert')
+    if attribute is not None:
+        attribute.data.foreach_get('value', corner_vert)   # 100x faster than mesh.loops
+    else:
+        mesh.loops.foreach_get('vertex_index', corner_vert)
+    # Corner normals already encode flat faces, smooth faces, sharp edges and custom normals.
+    corner_normals = np.empty(len(mesh.loops) * 3, np.float32)
+    mesh.corner_normals.foreach_get('vector', corner_normals)
+
+    polygon = np.empty(len(tris), np.int32)
+    mesh.loop_triangle_polygons.foreach_get('value', polygon)
+    material_index = mesh.attributes.get('material_index')
+    if material_index is not None and material_index.domain == 'FACE':
+        per_face = np.empty(len(mesh.polygons), np.int32)
+        material_index.data.foreach_get('value', per_face)
+        slots = np.maximum(per_face[polygon], 0)
+    else:
+        slots = np.zeros(len(tris), np.int32)
+
+    uvs = None
+    layer = _render_uv_layer(mesh)
+    if layer is not None:
+        corner_uvs = np.empty(len(mesh.loops) * 2, np.float32)
+        layer.uv.foreach_get('vector', corner_uvs)
+        uvs = corner_uvs.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+
+    return MeshArrays(
+        positions=positions.reshape(-1, 3),
+        triangles=corner_vert[corners].reshape(-1, 3),
+        normals=corner_normals.reshape(-1, 3)[corners].reshape(-1, 3, 3),
+        uvs=uvs,
+        slots=slots,
+        used_slots=np.unique(slots),
+    )
+
+
+def _render_uv_layer(mesh):
+    # Rendering uses the layer flagged for render, which need not be the one being edited.
+    for layer in mesh.uv_layers:
+        if layer.active_render:
+            return layer
+    return mesh.uv_layers.active
+
+
+class Instance(NamedTuple):
+    matrix: np.ndarray        # (4, 4) float64 object to world
+    material_lut: np.ndarray  # (max slot + 1,) int32: slot -> SceneData material id
+    name: str
+
+
+# Cycles' per-object ray visibility; Tempera renders every object visible to every ray.
+RAY_VISIBILITY = ('visible_camera', 'visible_diffuse', 'visible_glossy',
+                  'visible_transmission', 'visible_shadow')
+
+
+class GeometryCollector:
+    def __init__(self, materials, log):
+        self.materials = materials    # MaterialTable
+        self.log = log
+        self._meshes = {}             # mesh pointer -> MeshArrays
+        self._instances = {}          # mesh pointer -> [Instance]
+        self._luts = {}               # (object pointer, mesh pointer) -> material lut
+
+    def add(self, ob, matrix: np.ndarray, name: str) -> None:
+        """Record one evaluated mesh object (or instance of one) placed by `matrix`."""
+        if _det3(matrix) == 0.0:
+            return      # scaled to nothing: it cannot be seen (a common way to hide objects)
+        mesh = ob.data
+        key = mesh.as_pointer()
+        arrays = self._meshes.get(key)
+        if arrays is None:
+            arrays = self._meshes[key] = read_mesh(mesh)
+            self._instances[key] = []
+        if arrays.num_triangles == 0:
+            return
+        # Instances of one object share its slots; object-linked slots differ per object.
+        lut_key = (ob.as_pointer(), key)
+        lut = self._luts.get(lut_key)
+        if lut is None:
+            lut = self._luts[lut_key] = self._material_lut(ob, arrays)
+            self._check_object(ob)
+        self._instances[key].append(Instance(matrix, lut, name))
+
+    def _check_object(self, ob):
+        hidden = [flag for flag in RAY_VISIBILITY if not getattr(ob, flag, True)]
+        if hidden:
+            self.log.add(f"object '{ob.name}': ray visibility ({', '.join(hidden)} off) is "
+                         f"not supported; rendered visible to all rays")
+        if getattr(ob, 'is_holdout', False) or getattr(ob, 'is_shadow_catcher', False):
+            self.log.add(f"object '{ob.name}': holdout and shadow catcher are not supported; "
+                         f"rendered as an ordinary object")
+
+    def _material_lut(self, ob, arrays):
+        slots = [slot.material for slot in ob.material_slots]
+        lut = np.full(int(arrays.used_slots[-1]) + 1, -1, np.int32)
+        for s in arrays.used_slots:
+            # Like Blender, an index past the last slot uses the last slot.
+            mat = slots[min(s, len(slots) - 1)] if slots else None
+            lut[s] = self.materials.id_of(mat)
+        return lut
+
+    def bake(self) -> dict:
+        """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs, objects.
+
+        Each mesh's local arrays are released once its instances are written.
+        """
+        groups = deque((self._meshes.pop(k), v) for k, v in self._instances.items() if v)
+        self._meshes.clear()
+        self._instances.clear()
+        num_v = sum(m.positions.shape[0] * len(inst) for m, inst in groups)
+        num_t = sum(m.num_triangles * len(inst) for m, inst in groups)
+        has_uvs = any(m.uvs is not None for m, _ in groups)
+        out = {
+            'positions': np.empty((num_v, 3), np.float32),
+            'triangles': np.empty((num_t, 3), np.int32),
+            'normals': np.empty((num_t, 3, 3), np.float32),
+            'material_ids': np.empty(num_t, np.int32),
+            'uvs': np.zeros((num_t, 3, 2), np.float32) if has_uvs else None,
+            'objects': [],
+        }
+        v0 = t0 = 0
+        while groups:
+            mesh, instances = groups.popleft()
+            nv, nt = mesh.positions.shape[0], mesh.num_triangles
+            per_batch = max(1, BATCH_TRIANGLES // nt)
+            for i in range(0, len(instances), per_batch):
+                batch = instances[i:i + per_batch]
+                _bake_batch(mesh, batch, out, v0, t0)
+                out['objects'].extend((inst.name, t0 + j * nt, nt) for j, inst in enumerate(batch))
+                v0 += len(batch) * nv
+                t0 += len(batch) * nt
+        return out
+
+
+def _det3(m: np.ndarray) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = m[:3, :3].tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> None:
+    """Write k instances of one mesh into the output slices starting at vertex v0, triangle t0."""
+    k, nv, nt = len(batch), mesh.positions.shape[0], mesh.num_triangles
+    m = np.stack([inst.matrix for inst in batch])              # (k, 4, 4)
+    linear, offset = m[:, :3, :3], m[:, None, :3, 3]
+    # Views of this batch's output, written in place.
+    positions = out['positions'][v0:v0 + k * nv].reshape(k, nv, 3)
+    triangles = out['triangles'][t0:t0 + k * nt].reshape(k, nt, 3)
+    normals = out['normals'][t0:t0 + k * nt].reshape(k, nt * 3, 3)
+    uvs = None if out['uvs'] is None else out['uvs'][t0:t0 + k * nt].reshape(k, nt, 3, 2)
+
+    # Positions in float64 so that large offsets keep their precision until the final rounding.
+    positions[:] = np.matmul(mesh.positions.astype(np.float64), linear.transpose(0, 2, 1)) + offset
+
+    # Normals go by the inverse transpose; its direction is the cofactor matrix times sign(det),
+    # which needs no inversion. Float32 is plenty for a direction.
+    c0, c1, c2 = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]
+    cofactor = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=2)
+    det = np.einsum('ki,ki->k', c0, np.cross(c1, c2))
+    normal_matrix = cofactor * np.sign(det)[:, None, None]
+    # Rotations with uniform scale keep unit normals unit once the scale is divided out,
+    # which spares the renormalisation in the common case.
+    gram = np.matmul(normal_matrix, normal_matrix.transpose(0, 2, 1))
+    scale2 = gram[:, 0, 0]
+    conformal = np.abs(gram / scale2[:, None, None] - np.eye(3)).max() <= 1e-6
+    if conformal:
+        normal_matrix = normal_matrix / np.sqrt(scale2)[:, None, None]
+    np.matmul(mesh.normals.reshape(-1, 3), normal_matrix.astype(np.float32).transpose(0, 2, 1),
+              out=normals)
+    if not conformal:
+        length = np.sqrt(np.einsum('kni,kni->kn', normals, normals))[:, :, None]
+        normals /= np.where(length > 0, length, 1)
+    normals = normals.reshape(k, nt, 3, 3)
+
+    np.add(mesh.triangles, (v0 + nv * np.arange(k, dtype=np.int32))[:, None, None], out=triangles)
+    if uvs is not None and mesh.uvs is not None:
+        uvs[:] = mesh.uvs
+
+    # A mirroring matrix turns the winding around; swapping two corners restores it, so the
+    # geometric normal (v1 - v0) x (v2 - v0) keeps pointing to the same side as in Blender.
+    mirrored = det < 0
+    if mirrored.any():
+        swap = [0, 2, 1]
+        triangles[mirrored] = triangles[mirrored][:, :, swap]
+        normals[mirrored] = normals[mirrored][:, :, swap]
+        if uvs is not None:
+            uvs[mirrored] = uvs[mirrored][:, :, swap]
+
+    luts = np.stack([inst.material_lut for inst in batch])     # same length: same mesh
+    out['material_ids'][t0:t0 + k * nt] = luts[:, mesh.slots].reshape(-1)

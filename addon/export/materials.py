@@ -1,0 +1,47 @@
+"""Blender materials → tempera.Material, numbered in order of first use by a triangle."""
+from tempera import Lobe, Material
+
+from . import nodes
+from .shaders import GREY, ShaderEvaluator
+
+DEFAULT_NAME = "Tempera default"
+
+
+def default_material() -> Material:
+    """What a triangle without a material renders with, as in Cycles: grey diffuse."""
+    return Material(DEFAULT_NAME, [Lobe('diffuse', color=GREY)])
+
+
+def translate_material(mat, log) -> Material:
+    owner = f"material '{mat.name}'"
+    output = nodes.active_output(mat.node_tree)
+    if output is None:
+        # No node tree or no output for Cycles: Blender falls back to the viewport colour.
+        return Material(mat.name, [Lobe('diffuse', color=tuple(mat.diffuse_color[:3]))])
+    if nodes.source_of(output.inputs['Volume']) is not None:
+        log.add(f"{owner}: volume shaders are not supported; ignored")
+    if nodes.source_of(output.inputs['Displacement']) is not None:
+        log.add(f"{owner}: displacement is not supported; ignored")
+    lobes, emission = ShaderEvaluator(owner, log).evaluate(output.inputs['Surface'])
+    return Material(mat.name, lobes, emission)
+
+
+class MaterialTable:
+    """Assigns SceneData material ids; only materials some exported triangle uses get one."""
+
+    def __init__(self):
+        self._ids = {}          # key -> id
+        self._materials = []    # bpy Material or None (default), by id
+
+    def id_of(self, mat) -> int:
+        """The id for an evaluated bpy Material, or for None: the default material."""
+        # Slots may hold the original or its evaluated copy: key both by the original.
+        key = None if mat is None else mat.original.name_full
+        if key not in self._ids:
+            self._ids[key] = len(self._materials)
+            self._materials.append(mat)     # evaluated: it holds animated values
+        return self._ids[key]
+
+    def translate(self, log) -> list:
+        return [default_material() if mat is None else translate_material(mat, log)
+                for mat in self._materials]

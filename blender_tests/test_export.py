@@ -1,0 +1,717 @@
+"""The exporter: scenes built in code, exported through a render depsgraph, checked exactly."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+import addon.export.geometry as geometry
+from addon.export import ExportCancelled, export_scene
+from tempera import SceneError
+
+# A cube of side 2 centred on the origin, faces wound outwards.
+CUBE_VERTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
+              (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]
+CUBE_FACES = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4),
+              (2, 3, 7, 6), (0, 4, 7, 3), (1, 2, 6, 5)]
+
+
+def add_mesh(name, verts=CUBE_VERTS, faces=CUBE_FACES, collection=None, materials=()):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    for mat in materials:
+        mesh.materials.append(mat)
+    ob = bpy.data.objects.new(name, mesh)
+    (collection or bpy.context.scene.collection).objects.link(ob)
+    return ob
+
+
+def add_camera(name="Camera"):
+    ob = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+    bpy.context.scene.collection.objects.link(ob)
+    bpy.context.scene.camera = ob
+    return ob
+
+
+def add_light(name, kind, **settings):
+    lamp = bpy.data.lights.new(name, kind)
+    for key, v in settings.items():
+        setattr(lamp, key, v)
+    ob = bpy.data.objects.new(name, lamp)
+    bpy.context.scene.collection.objects.link(ob)
+    return ob
+
+
+def corners(sd):
+    return sd.positions[sd.triangles].astype(np.float64)
+
+
+def face_normals(sd):
+    c = corners(sd)
+    n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def object_names(sd):
+    return sorted(name for name, _, _ in sd.objects)
+
+
+# Geometry
+
+def test_moved_rotated_scaled_cube(scene, export):
+    add_camera()
+    ob = add_mesh("Cube")
+    ob.location = (1, 2, 3)
+    ob.rotation_euler = (0, 0, math.pi / 2)
+    ob.scale = (2, 1, 1)
+    sd = export()
+    v = np.array(CUBE_VERTS, np.float64)
+    # Scale x by 2, then turn 90 degrees about +Z: (x, y, z) -> (-y, 2x, z), then move.
+    expected = np.stack([1 - v[:, 1], 2 + 2 * v[:, 0], 3 + v[:, 2]], axis=1)
+    np.testing.assert_allclose(sd.positions, expected, atol=1e-6)
+    assert sd.positions.dtype == np.float32 and sd.triangles.dtype == np.int32
+    assert sd.num_triangles == 12
+    assert sd.objects == [("Cube", 0, 12)]
+    # Flat shading: every corner carries its face's normal, and the +X face now faces +Y.
+    n = face_normals(sd)
+    np.testing.assert_allclose(sd.normals, np.repeat(n[:, None], 3, axis=1), atol=1e-6)
+    plus_y = np.isclose(corners(sd)[:, :, 1], 4).all(axis=1)
+    assert plus_y.sum() == 2
+    np.testing.assert_allclose(sd.normals[plus_y], np.broadcast_to([0, 1, 0], (2, 3, 3)), atol=1e-6)
+
+
+def test_smooth_normals(scene, export):
+    add_camera()
+    ob = add_mesh("Smooth")
+    ob.data.shade_smooth()
+    sd = export()
+    # A cube's smooth normal at a corner points along the corner's diagonal.
+    np.testing.assert_allclose(sd.normals, corners(sd) / math.sqrt(3), atol=1e-6)
+
+
+def test_normals_use_the_inverse_transpose(scene, export):
+    add_camera()
+    # A triangle in the plane x + y = 0, facing (-1, -1, 0)/sqrt(2).
+    ob = add_mesh("Tilted", [(0, 0, 0), (1, -1, 0), (0, 0, 1)], [(0, 1, 2)])
+    ob.scale = (2, 1, 1)
+    sd = export()
+    np.testing.assert_allclose(sd.positions, [(0, 0, 0), (2, -1, 0), (0, 0, 1)], atol=1e-7)
+    expected = np.array([-1, -2, 0]) / math.sqrt(5)
+    np.testing.assert_allclose(sd.normals[0], np.broadcast_to(expected, (3, 3)), atol=1e-6)
+
+
+def test_negative_scale_keeps_normals_consistent(scene, export):
+    add_camera()
+    ob = add_mesh("Mirrored")
+    ob.scale = (-1, 2, 1)
+    sd = export()
+    n = face_normals(sd)
+    # The winding is flipped, so geometric and shading normals agree and point outwards.
+    np.testing.assert_allclose(sd.normals[:, 0], n, atol=1e-6)
+    assert (np.einsum('ti,ti->t', n, corners(sd).mean(axis=1)) > 0).all()
+
+
+def test_large_offset_keeps_float64_until_rounding(scene, export):
+    add_camera()
+    ob = add_mesh("Far", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+    ob.location = (1e6, 0, 0)
+    sd = export()
+    np.testing.assert_array_equal(sd.positions, np.float32([(1e6, 0, 0), (1e6 + 1, 0, 0), (1e6, 1, 0)]))
+
+
+def test_uvs_follow_the_triangles(scene, export):
+    add_camera()
+    ob = add_mesh("Quad", [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [(0, 1, 2, 3)])
+    layer = ob.data.uv_layers.new(name="UVMap")
+    for loop in ob.data.loops:
+        layer.uv[loop.index].vector = ob.data.vertices[loop.vertex_index].co.xy
+    sd = export()
+    np.testing.assert_allclose(sd.uvs, corners(sd)[:, :, :2], atol=1e-7)
+
+
+def test_collection_instances_are_baked_and_read_once(scene, export, monkeypatch):
+    add_camera()
+    reads = []
+    read_mesh = geometry.read_mesh
+    monkeypatch.setattr(geometry, "read_mesh", lambda mesh: reads.append(mesh.name) or read_mesh(mesh))
+    stuff = bpy.data.collections.new("Stuff")     # instanced only, not in the scene itself
+    add_mesh("Cube", collection=stuff)
+    for name, location, angle in [("InstA", (10, 0, 0), 0.0), ("InstB", (0, 10, 0), math.pi)]:
+        empty = bpy.data.objects.new(name, None)
+        empty.instance_type = 'COLLECTION'
+        empty.instance_collection = stuff
+        empty.location = location
+        empty.rotation_euler = (0, 0, angle)
+        scene.collection.objects.link(empty)
+    sd = export()
+    assert sd.num_triangles == 24
+    assert reads == ["Cube"]
+    assert object_names(sd) == ["InstA/Cube", "InstB/Cube"]
+    v = np.array(CUBE_VERTS, np.float64)
+    first = {name: first for name, first, _ in sd.objects}
+    for name, expected in [("InstA/Cube", v + (10, 0, 0)),
+                           ("InstB/Cube", v * (-1, -1, 1) + (0, 10, 0))]:
+        tris = sd.triangles[first[name]:first[name] + 12]
+        got = sd.positions[np.unique(tris)]
+        np.testing.assert_allclose(got, expected, atol=1e-5)
+    # Rotated copies keep unit normals that agree with their faces.
+    np.testing.assert_allclose(sd.normals[:, 0], face_normals(sd), atol=1e-6)
+
+
+def test_array_modifier(scene, export):
+    add_camera()
+    ob = add_mesh("Arrayed")
+    ob.modifiers.new("Array", 'ARRAY').count = 3
+    sd = export()
+    assert sd.num_triangles == 36
+    np.testing.assert_allclose(sd.positions.min(axis=0), (-1, -1, -1))
+    np.testing.assert_allclose(sd.positions.max(axis=0), (5, 1, 1))
+
+
+def test_geometry_nodes_instances(scene, export):
+    add_camera()
+    other = add_mesh("Other", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+    host = add_mesh("GNHost", [(0, 0, 0)], [])
+    tree = bpy.data.node_groups.new("Scatter", 'GeometryNodeTree')
+    tree.interface.new_socket("Geometry", in_out='OUTPUT', socket_type='NodeSocketGeometry')
+    grid = tree.nodes.new('GeometryNodeMeshGrid')
+    grid.inputs['Vertices X'].default_value = 3
+    grid.inputs['Vertices Y'].default_value = 2
+    info = tree.nodes.new('GeometryNodeObjectInfo')
+    info.inputs['Object'].default_value = other
+    on_points = tree.nodes.new('GeometryNodeInstanceOnPoints')
+    output = tree.nodes.new('NodeGroupOutput')
+    tree.links.new(grid.outputs['Mesh'], on_points.inputs['Points'])
+    tree.links.new(info.outputs['Geometry'], on_points.inputs['Instance'])
+    tree.links.new(on_points.outputs['Instances'], output.inputs[0])
+    host.modifiers.new("GN", 'NODES').node_group = tree
+    sd = export()
+    assert object_names(sd) == ["GNHost"] * 6 + ["Other"]
+    assert sd.num_triangles == 7
+
+
+def make_curve():
+    curve = bpy.data.curves.new("Tube", 'CURVE')
+    curve.bevel_depth = 0.1
+    spline = curve.splines.new('BEZIER')
+    spline.bezier_points.add(1)
+    spline.bezier_points[1].co = (1, 0, 0)
+    return curve
+
+
+def make_text():
+    text = bpy.data.curves.new("Text", 'FONT')
+    text.body = "Te"
+    return text
+
+
+def make_metaball():
+    meta = bpy.data.metaballs.new("Blob")
+    meta.elements.new()
+    meta.render_resolution = meta.resolution    # so that the viewport mesh is the render one
+    return meta
+
+
+@pytest.mark.parametrize("make", [make_curve, make_text, make_metaball])
+def test_curves_text_and_metaballs_are_exported_once(scene, export, make):
+    # The depsgraph yields these objects' evaluated meshes as MESH instances of their own.
+    add_camera()
+    ob = bpy.data.objects.new("Shape", make())
+    ob.location = (0, 0, 10)
+    scene.collection.objects.link(ob)
+    sd = export()
+    ob_eval = ob.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = ob_eval.to_mesh()
+    expected = len(mesh.loop_triangles)
+    lowest = min(v.co.z for v in mesh.vertices)
+    ob_eval.to_mesh_clear()
+    assert expected > 0
+    assert sd.objects == [("Shape", 0, expected)]
+    assert sd.positions[:, 2].min() == pytest.approx(10 + lowest, abs=1e-5)
+
+
+def test_nan_vertices_name_the_object(scene, export):
+    add_camera()
+    add_mesh("Fine", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+    bad = add_mesh("Broken", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+    bad.data.vertices[1].co = (float('nan'), 0, 0)
+    sd = export()
+    with pytest.raises(SceneError, match="'Broken'"):
+        sd.validate()
+
+
+def test_zero_scale_object_is_skipped(scene, export):
+    add_camera()
+    add_mesh("Gone").scale = (0, 0, 0)
+    sd = export()
+    assert sd.num_triangles == 0 and sd.objects == []
+
+
+def test_test_break_cancels(scene):
+    add_camera()
+    add_mesh("Cube")
+    with pytest.raises(ExportCancelled):
+        export_scene(bpy.context.evaluated_depsgraph_get(), test_break=lambda: True)
+
+
+# Visibility
+
+def test_only_what_renders_is_exported(scene, export):
+    add_camera()
+    add_mesh("Shown")
+    add_mesh("RenderOff").hide_render = True
+    add_mesh("EyeHidden").hide_set(True)
+    add_mesh("ViewportOff").hide_viewport = True
+    for name, child in [("Excluded", "InExcluded"), ("NoRender", "InNoRender"),
+                        ("LayerHidden", "InLayerHidden")]:
+        coll = bpy.data.collections.new(name)
+        scene.collection.children.link(coll)
+        add_mesh(child, collection=coll)
+    bpy.data.collections["NoRender"].hide_render = True
+    layers = bpy.context.view_layer.layer_collection.children
+    layers["Excluded"].exclude = True
+    layers["LayerHidden"].hide_viewport = True        # viewport only: still renders
+    # Instancing on vertices hides the original child in renders; only its copies appear.
+    host = add_mesh("Host", [(0, 0, 0), (5, 0, 0)], [])
+    host.instance_type = 'VERTS'
+    add_mesh("Child").parent = host
+    # An instanced collection honours its objects' render visibility too.
+    lib = bpy.data.collections.new("Lib")
+    add_mesh("LibShown", collection=lib)
+    add_mesh("LibHidden", collection=lib).hide_render = True
+    inst = bpy.data.objects.new("Inst", None)
+    inst.instance_type, inst.instance_collection = 'COLLECTION', lib
+    scene.collection.objects.link(inst)
+    sd = export()
+    assert object_names(sd) == ["EyeHidden", "Host/Child", "Host/Child", "InLayerHidden",
+                                "Inst/LibShown", "Shown", "ViewportOff"]
+    # visible_get() answers for the viewport: it says False for objects that do render.
+    assert not bpy.data.objects["EyeHidden"].visible_get()
+
+
+def test_ray_visibility_warns(scene, export):
+    add_camera()
+    ob = add_mesh("Ghost")
+    ob.visible_camera = False
+    ob.visible_shadow = False
+    sd = export()
+    assert sd.num_triangles == 12
+    assert sd.warnings == ["object 'Ghost': ray visibility (visible_camera, visible_shadow off) "
+                           "is not supported; rendered visible to all rays"]
+
+
+def test_non_geometry_objects_are_skipped(scene, export):
+    add_camera()
+    scene.collection.objects.link(bpy.data.objects.new("Empty", None))
+    sd = export()
+    assert sd.num_triangles == 0 and sd.materials == [] and sd.lights == []
+
+
+# Materials
+
+def principled(name, **inputs):
+    mat = bpy.data.materials.new(name)
+    node = mat.node_tree.nodes["Principled BSDF"]
+    for key, v in inputs.items():
+        node.inputs[key.replace("_", " ")].default_value = v
+    return mat
+
+
+def shader_material(name, node_type, **inputs):
+    """A material whose output is fed by a single new node of `node_type`."""
+    mat = bpy.data.materials.new(name)
+    tree = mat.node_tree
+    tree.nodes.remove(tree.nodes["Principled BSDF"])
+    node = tree.nodes.new(node_type)
+    for key, v in inputs.items():
+        node.inputs[key.replace("_", " ")].default_value = v
+    tree.links.new(node.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    return mat, node
+
+
+def export_material(export, mat):
+    add_camera()
+    add_mesh("Carrier", materials=[mat])
+    sd = export()
+    assert len(sd.materials) == 1
+    return sd.materials[0], sd.warnings
+
+
+def test_two_material_mesh(scene, export):
+    add_camera()
+    red, blue, green = (bpy.data.materials.new(n) for n in ("Red", "Blue", "Green"))
+    bpy.data.materials.new("Orphan")
+    ob = add_mesh("Two", [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 1, 0), (1, 1, 0), (2, 1, 0)],
+                  [(0, 1, 4, 3), (1, 2, 5, 4)], materials=[red, blue, green])
+    ob.data.polygons[1].material_index = 1
+    sd = export()
+    assert [m.name for m in sd.materials] == ["Red", "Blue"]       # Green and Orphan unused
+    assert [sd.materials[i].name for i in sd.material_ids] == ["Red", "Red", "Blue", "Blue"]
+
+
+def test_material_ids_are_remapped_to_used_materials(scene, export):
+    add_camera()
+    a, b = bpy.data.materials.new("A"), bpy.data.materials.new("B")
+    ob = add_mesh("OnlyB", materials=[a, b])
+    for poly in ob.data.polygons:
+        poly.material_index = 1
+    sd = export()
+    assert [m.name for m in sd.materials] == ["B"]
+    assert (sd.material_ids == 0).all()
+
+
+def test_object_linked_slots_on_a_shared_mesh(scene, export):
+    add_camera()
+    a, b = bpy.data.materials.new("A"), bpy.data.materials.new("B")
+    first = add_mesh("First", materials=[a])
+    second = bpy.data.objects.new("Second", first.data)
+    scene.collection.objects.link(second)
+    second.material_slots[0].link = 'OBJECT'
+    second.material_slots[0].material = b
+    sd = export()
+    got = {name: sd.materials[sd.material_ids[start]].name for name, start, _ in sd.objects}
+    assert got == {"First": "A", "Second": "B"}
+
+
+def test_no_material_is_grey_diffuse(scene, export):
+    add_camera()
+    add_mesh("Bare")
+    sd = export()
+    assert len(sd.materials) == 1
+    (lobe,) = sd.materials[0].lobes
+    assert lobe.kind == 'diffuse' and lobe.color == pytest.approx((0.8, 0.8, 0.8))
+    assert (sd.material_ids == 0).all()
+
+
+def test_material_without_output_uses_its_viewport_colour(scene, export):
+    mat = bpy.data.materials.new("NoOutput")
+    mat.diffuse_color = (0.1, 0.2, 0.3, 1)
+    mat.node_tree.nodes.remove(mat.node_tree.nodes["Material Output"])
+    m, _ = export_material(export, mat)
+    (lobe,) = m.lobes
+    assert lobe.kind == 'diffuse' and lobe.color == pytest.approx((0.1, 0.2, 0.3))
+
+
+def test_principled_decomposition(scene, export):
+    mat = principled("P", Base_Color=(0.5, 0.25, 0.125, 1), Metallic=0.25, Roughness=0.0,
+                     IOR=1.45, Transmission_Weight=0.5, Specular_IOR_Level=0.6,
+                     Specular_Tint=(0.9, 0.8, 0.7, 1), Emission_Color=(1, 0.5, 0, 1),
+                     Emission_Strength=4.0)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    by_kind = {lobe.kind: lobe for lobe in m.lobes}
+    assert sorted(by_kind) == ['glass', 'metal', 'plastic']
+    base = pytest.approx((0.5, 0.25, 0.125))
+    metal, glass, plastic = by_kind['metal'], by_kind['glass'], by_kind['plastic']
+    assert metal.weight == pytest.approx(0.25) and metal.color == base
+    assert metal.tint == pytest.approx((0.9, 0.8, 0.7))
+    assert glass.weight == pytest.approx(0.375) and glass.ior == pytest.approx(1.45)
+    assert plastic.weight == pytest.approx(0.375) and plastic.specular == pytest.approx(1.2)
+    assert plastic.ior == pytest.approx(1.45) and plastic.color == base
+    assert m.emission == pytest.approx((4, 2, 0))
+
+
+def test_plain_principled_is_one_plastic_lobe(scene, export):
+    mat = principled("Plain", Roughness=0.0)
+    m, _ = export_material(export, mat)
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('plastic', 1.0)]
+    assert m.emission == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("socket, v, text", [
+    ("Coat Weight", 0.5, "input 'Coat Weight' = 0.5 is not supported"),
+    ("Sheen Weight", 0.2, "input 'Sheen Weight' = 0.2 is not supported"),
+    ("Subsurface Weight", 1.0, "input 'Subsurface Weight' = 1 is not supported"),
+    ("Alpha", 0.5, "input 'Alpha' = 0.5 is not supported"),
+])
+def test_principled_ignored_inputs_warn(scene, export, socket, v, text):
+    mat = principled("Fancy", Roughness=0.0)
+    mat.node_tree.nodes["Principled BSDF"].inputs[socket].default_value = v
+    _, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Fancy': Principled BSDF 'Principled BSDF' {text}; ignored"]
+
+
+def test_linked_input_warns_and_uses_the_default(scene, export):
+    mat = principled("Textured", Base_Color=(0.2, 0.4, 0.6, 1), Roughness=0.0)
+    tree = mat.node_tree
+    tex = tree.nodes.new('ShaderNodeTexImage')
+    tree.links.new(tex.outputs['Color'], tree.nodes["Principled BSDF"].inputs['Base Color'])
+    normal_map = tree.nodes.new('ShaderNodeNormalMap')
+    tree.links.new(normal_map.outputs['Normal'], tree.nodes["Principled BSDF"].inputs['Normal'])
+    m, warnings = export_material(export, mat)
+    assert m.lobes[0].color == pytest.approx((0.2, 0.4, 0.6))
+    assert warnings == [
+        "material 'Textured': input 'Base Color' of node 'Principled BSDF' is linked to "
+        "'Image Texture' (Image Texture), which is not supported; used the socket's default value",
+        "material 'Textured': input 'Normal' of node 'Principled BSDF' is linked to "
+        "'Normal Map' (Normal Map), which is not supported; used the socket's default value",
+    ]
+
+
+def test_unknown_shader_node_is_grey_diffuse(scene, export):
+    mat, node = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    m, warnings = export_material(export, mat)
+    assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', (0.8, 0.8, 0.8))]
+    assert warnings == [f"material 'Odd': node '{node.name}' of type ShaderNodeBsdfTranslucent "
+                        "is not supported; rendered as grey diffuse"]
+
+
+def test_diffuse_roughness_warns(scene, export):
+    mat, node = shader_material("Rough", 'ShaderNodeBsdfDiffuse', Color=(0.1, 0.2, 0.3, 1),
+                                Roughness=0.5)
+    m, warnings = export_material(export, mat)
+    assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', pytest.approx((0.1, 0.2, 0.3)))]
+    assert warnings == [f"material 'Rough': Diffuse BSDF '{node.name}' has roughness 0.5 "
+                        "(Oren-Nayar); rendered as Lambert"]
+
+
+def test_glossy_multiscatter_is_rendered_as_ggx(scene, export):
+    mat, node = shader_material("Shiny", 'ShaderNodeBsdfGlossy', Roughness=0.25)
+    node.distribution = 'MULTI_GGX'
+    m, warnings = export_material(export, mat)
+    (lobe,) = m.lobes
+    assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25)
+    assert warnings == [f"material 'Shiny': node '{node.name}' uses the MULTI_GGX distribution; "
+                        "rendered as GGX"]
+
+
+def test_glossy_ggx_and_glass(scene, export):
+    add_camera()
+    glossy, g = shader_material("Mirror", 'ShaderNodeBsdfGlossy', Color=(1, 0.5, 0.25, 1),
+                                Roughness=0.1)
+    g.distribution = 'GGX'
+    glass, _ = shader_material("Glass", 'ShaderNodeBsdfGlass', Roughness=0.0, IOR=1.33)
+    add_mesh("A", materials=[glossy])
+    add_mesh("B", materials=[glass])
+    sd = export()
+    assert sd.warnings == []
+    m = {mat.name: mat.lobes[0] for mat in sd.materials}
+    assert (m["Mirror"].kind, m["Mirror"].color) == ('glossy', pytest.approx((1, 0.5, 0.25)))
+    assert (m["Glass"].kind, m["Glass"].ior, m["Glass"].roughness) == ('glass', pytest.approx(1.33), 0.0)
+
+
+def test_mix_and_add_shaders(scene, export):
+    mat, mix = shader_material("Mixed", 'ShaderNodeMixShader', Fac=0.25)
+    tree = mat.node_tree
+    diffuse = tree.nodes.new('ShaderNodeBsdfDiffuse')
+    add = tree.nodes.new('ShaderNodeAddShader')
+    glossy = tree.nodes.new('ShaderNodeBsdfGlossy')
+    glossy.distribution = 'GGX'
+    emission = tree.nodes.new('ShaderNodeEmission')
+    emission.inputs['Color'].default_value = (1, 0.5, 0.25, 1)
+    emission.inputs['Strength'].default_value = 8.0
+    tree.links.new(diffuse.outputs[0], mix.inputs[1])
+    tree.links.new(add.outputs[0], mix.inputs[2])
+    tree.links.new(glossy.outputs[0], add.inputs[0])
+    tree.links.new(emission.outputs[0], add.inputs[1])
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('diffuse', 0.75), ('glossy', 0.25)]
+    assert m.emission == pytest.approx((2, 1, 0.5))
+
+
+def test_mix_with_linked_fac_uses_the_default(scene, export):
+    mat, mix = shader_material("Noisy", 'ShaderNodeMixShader', Fac=0.5)
+    tree = mat.node_tree
+    noise = tree.nodes.new('ShaderNodeTexNoise')
+    tree.links.new(noise.outputs[0], mix.inputs['Fac'])
+    tree.links.new(tree.nodes.new('ShaderNodeBsdfDiffuse').outputs[0], mix.inputs[1])
+    m, warnings = export_material(export, mat)
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('diffuse', 0.5)]   # side 2 is empty
+    assert warnings == [f"material 'Noisy': input 'Factor' of node '{mix.name}' is linked to "
+                        f"'{noise.name}' (Noise Texture), which is not supported; "
+                        "used the socket's default value"]
+
+
+def test_emission_material(scene, export):
+    mat, _ = shader_material("Lamp", 'ShaderNodeEmission', Color=(1, 0.5, 0.25, 1), Strength=10.0)
+    m, warnings = export_material(export, mat)
+    assert m.lobes == [] and m.emission == pytest.approx((10, 5, 2.5)) and warnings == []
+
+
+def test_warnings_are_per_material_not_per_use(scene, export):
+    add_camera()
+    mat, _ = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    for i in range(3):
+        add_mesh(f"Use{i}", materials=[mat])
+    sd = export()
+    assert len(sd.warnings) == 1
+
+
+# Camera
+
+@pytest.mark.parametrize("fit, size, aspect, half", [
+    ('AUTO', (1920, 1080), (1, 1), (0.36, 0.2025)),
+    ('AUTO', (1080, 1920), (1, 1), (0.2025, 0.36)),
+    ('HORIZONTAL', (1080, 1920), (1, 1), (0.36, 0.64)),
+    ('VERTICAL', (1920, 1080), (1, 1), (0.24 * 1920 / 1080, 0.24)),
+    ('AUTO', (1920, 1080), (2, 1), (0.36, 0.10125)),      # wide pixels: a flatter picture
+])
+def test_camera_image_plane(scene, export, fit, size, aspect, half):
+    ob = add_camera()
+    cam = ob.data                  # lens 50 mm, sensor 36 x 24 mm
+    cam.sensor_fit = fit
+    cam.shift_x, cam.shift_y = 0.1, -0.2
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.pixel_aspect_x, scene.render.pixel_aspect_y = aspect
+    c = export().camera
+    assert (c.width, c.height) == size
+    assert (c.half_width, c.half_height) == pytest.approx(half)
+    # The shift is a fraction of the fitted sensor dimension, which spans sensor / lens.
+    fitted = (24 if fit == 'VERTICAL' else 36) / 50
+    assert (c.shift_x, c.shift_y) == pytest.approx((0.1 * fitted, -0.2 * fitted))
+    # Blender's own camera frame agrees, once projected to distance 1.
+    frame = np.array([v[:] for v in cam.view_frame(scene=scene)])
+    xy = frame[:, :2] / -frame[:, 2:]
+    assert xy[:, 0].min() == pytest.approx(c.shift_x - c.half_width, abs=1e-6)
+    assert xy[:, 0].max() == pytest.approx(c.shift_x + c.half_width, abs=1e-6)
+    assert xy[:, 1].min() == pytest.approx(c.shift_y - c.half_height, abs=1e-6)
+    assert xy[:, 1].max() == pytest.approx(c.shift_y + c.half_height, abs=1e-6)
+
+
+def test_camera_transform_resolution_and_clipping(scene, export):
+    ob = add_camera("Eye")
+    ob.location = (1, 2, 3)
+    ob.rotation_euler = (math.pi / 2, 0, 0)     # looking along +Y
+    ob.scale = (2, 3, 4)
+    ob.data.clip_start, ob.data.clip_end = 0.5, 250.0
+    scene.render.resolution_x, scene.render.resolution_y = 1001, 500
+    scene.render.resolution_percentage = 50
+    c = export().camera
+    assert c.name == "Eye" and (c.width, c.height) == (500, 250)
+    expected = np.array([[1, 0, 0, 1], [0, 0, -1, 2], [0, 1, 0, 3], [0, 0, 0, 1]], np.float64)
+    np.testing.assert_allclose(c.to_world, expected, atol=1e-6)
+    assert (c.clip_start, c.clip_end) == pytest.approx((0.5, 250.0))
+
+
+def test_orthographic_camera_is_an_error(scene, export):
+    add_camera("Flat").data.type = 'ORTHO'
+    with pytest.raises(SceneError, match="camera 'Flat'"):
+        export()
+
+
+def test_no_camera_is_reported_by_validate(scene):
+    add_mesh("Cube")
+    sd = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert sd.camera is None
+    with pytest.raises(SceneError, match="no active camera"):
+        sd.validate()
+
+
+# Lights
+
+def test_light_records(scene, export):
+    add_camera()
+    point = add_light("Bulb", 'POINT', energy=100.0, color=(1, 0.5, 0.25), exposure=1.0,
+                      shadow_soft_size=0.2, use_soft_falloff=False)
+    point.location = (1, 2, 3)
+    point.visible_camera = True
+    point.visible_diffuse = point.visible_glossy = point.visible_transmission = False
+    add_light("Spot", 'SPOT', energy=50.0, spot_size=0.5, spot_blend=0.25, shadow_soft_size=0.1)
+    add_light("Sun", 'SUN', energy=3.0, angle=0.05)
+    area = add_light("Panel", 'AREA', energy=20.0, shape='RECTANGLE', size=2.0, size_y=0.5,
+                     spread=1.0)
+    area.scale = (2, 2, 2)
+    sd = export()
+    lights = {light.name: light for light in sd.lights}
+    assert sorted(lights) == ["Bulb", "Panel", "Spot", "Sun"]
+    b = lights["Bulb"]
+    assert (b.kind, b.energy, b.radius, b.soft_falloff) == ('point', 200.0, pytest.approx(0.2), False)
+    assert b.color == pytest.approx((1, 0.5, 0.25))
+    assert (b.visible_camera, b.visible_bounces) == (True, False)
+    np.testing.assert_allclose(b.to_world[:3, 3], (1, 2, 3))
+    s = lights["Spot"]
+    assert (s.kind, s.spot_size, s.spot_blend, s.radius) == ('spot', pytest.approx(0.5),
+                                                             pytest.approx(0.25), pytest.approx(0.1))
+    assert (s.visible_camera, s.visible_bounces) == (False, True)   # Blender's defaults
+    assert (lights["Sun"].kind, lights["Sun"].energy, lights["Sun"].angle) == ('sun', 3.0, pytest.approx(0.05))
+    p = lights["Panel"]
+    assert (p.kind, p.shape, p.size, p.size_y, p.spread, p.normalize) == (
+        'area', 'RECTANGLE', 2.0, 0.5, 1.0, True)
+    np.testing.assert_allclose(p.to_world[:3, :3], 2 * np.eye(3))    # scale kept for the area
+
+
+def test_dark_and_empty_lights_are_skipped(scene, export):
+    add_camera()
+    add_light("Off", 'POINT', energy=0.0)
+    add_light("Black", 'SPOT', color=(0, 0, 0))
+    add_light("Flat", 'AREA', shape='RECTANGLE', size=1.0, size_y=0.0)
+    add_light("Square", 'AREA', shape='SQUARE', size=1.0, size_y=0.0)   # size_y unused: fine
+    sd = export()
+    assert [light.name for light in sd.lights] == ["Square"]
+    assert sorted(sd.warnings) == ["light 'Black' has zero power; skipped",
+                                   "light 'Flat' is an area light of zero size; skipped",
+                                   "light 'Off' has zero power; skipped"]
+
+
+def test_light_temperature_uses_blenders_blackbody(scene, export):
+    add_camera()
+    ob = add_light("Warm", 'POINT', color=(1, 1, 0.5), use_temperature=True, temperature=3000.0)
+    sd = export()
+    blackbody = np.array(ob.data.temperature_color[:3])
+    assert not np.allclose(blackbody, 1)
+    assert sd.lights[0].color == pytest.approx(tuple(blackbody * (1, 1, 0.5)))
+
+
+def test_light_node_tree_scales_the_colour(scene, export):
+    add_camera()
+    ob = add_light("Noded", 'POINT', energy=10.0, use_nodes=True)
+    emission = ob.data.node_tree.nodes["Emission"]
+    emission.inputs["Color"].default_value = (1, 0.5, 0.25, 1)
+    emission.inputs["Strength"].default_value = 2.0
+    blackbody = ob.data.node_tree.nodes.new('ShaderNodeBlackbody')
+    ob.data.node_tree.links.new(blackbody.outputs[0], emission.inputs["Color"])
+    sd = export()
+    assert sd.lights[0].color == pytest.approx((2, 1, 0.5)) and sd.lights[0].energy == 10.0
+    assert sd.warnings == [f"light 'Noded': input 'Color' of node 'Emission' is linked to "
+                           f"'{blackbody.name}' (Blackbody), which is not supported; "
+                           "used the socket's default value"]
+
+
+def test_lights_in_collection_instances(scene, export):
+    add_camera()
+    lib = bpy.data.collections.new("Lamps")
+    lamp = bpy.data.objects.new("Bulb", bpy.data.lights.new("Bulb", 'POINT'))
+    lib.objects.link(lamp)
+    inst = bpy.data.objects.new("Inst", None)
+    inst.instance_type, inst.instance_collection = 'COLLECTION', lib
+    inst.location = (0, 0, 7)
+    scene.collection.objects.link(inst)
+    sd = export()
+    assert len(sd.lights) == 1
+    np.testing.assert_allclose(sd.lights[0].to_world[:3, 3], (0, 0, 7))
+
+
+# World and settings
+
+def test_world_background(scene, export):
+    add_camera()
+    scene.world = world = bpy.data.worlds.new("Sky")
+    background = world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (0.5, 0.25, 1, 1)
+    background.inputs["Strength"].default_value = 2.0
+    sd = export()
+    assert sd.world == pytest.approx((1, 0.5, 2)) and sd.warnings == []
+
+
+def test_world_environment_texture_warns(scene, export):
+    add_camera()
+    scene.world = world = bpy.data.worlds.new("HDRI")
+    tree = world.node_tree
+    background = tree.nodes["Background"]
+    background.inputs["Color"].default_value = (0.1, 0.2, 0.3, 1)
+    env = tree.nodes.new('ShaderNodeTexEnvironment')
+    tree.links.new(env.outputs['Color'], background.inputs['Color'])
+    sd = export()
+    assert sd.world == pytest.approx((0.1, 0.2, 0.3))
+    assert sd.warnings == [f"world 'HDRI': input 'Color' of node 'Background' is linked to "
+                           f"'{env.name}' (Environment Texture), which is not supported; "
+                           "used the socket's default value"]
+
+
+def test_no_world_is_black_and_max_bounces(scene, export):
+    add_camera()
+    scene.world = None
+    scene.cycles.max_bounces = 5
+    sd = export()
+    assert sd.world == (0.0, 0.0, 0.0) and sd.max_bounces == 5
