@@ -7,6 +7,8 @@ exactly what a Tempera render sees.
 """
 import bpy
 
+from tempera import SceneError
+
 from . import export_scene
 
 
@@ -27,6 +29,8 @@ class _ExportOnlyEngine(bpy.types.RenderEngine):
 def export_for_render(scene=None, **kwargs):
     """SceneData of `scene` (default: the context's) as a render would export it."""
     scene = scene or bpy.context.scene
+    if scene.camera is None:  # Blender refuses to start the render without one
+        raise SceneError("the scene has no active camera")
     if not _ExportOnlyEngine.is_registered:
         bpy.utils.register_class(_ExportOnlyEngine)
     previous = scene.render.engine
@@ -34,6 +38,8 @@ def export_for_render(scene=None, **kwargs):
     scene.render.engine = _ExportOnlyEngine.bl_idname
     try:
         bpy.ops.render.render(scene=scene.name)
+    except RuntimeError as error:  # Blender's own refusal, e.g. a camera that is not one
+        raise SceneError(str(error).strip().splitlines()[-1]) from None
     finally:
         scene.render.engine = previous
     outcome = _ExportOnlyEngine.outcome
