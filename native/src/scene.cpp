@@ -118,42 +118,36 @@ void Scene::build(const float* lobe_records, int num_lobes, const float* materia
 }
 
 SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d) {
-    // Möller–Trumbore in double: embree already chose the triangle, we only need t and
-    // barycentrics to full precision. Barycentrics are clamped, not rejected, because the
-    // hit is known to exist.
+    // Möller–Trumbore on the triangle embree chose: we only need t and the barycentrics.
+    // They are clamped, not rejected, because the hit is known to exist; the position is
+    // then rebuilt from barycentrics, which keeps it on the triangle's plane to within a few
+    // ULPs of its coordinates (what the ray-origin offset assumes).
     Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
-    double e1[3] = {double(v1.x) - v0.x, double(v1.y) - v0.y, double(v1.z) - v0.z};
-    double e2[3] = {double(v2.x) - v0.x, double(v2.y) - v0.y, double(v2.z) - v0.z};
-    double dd[3] = {d.x, d.y, d.z};
-    double pv[3] = {dd[1] * e2[2] - dd[2] * e2[1], dd[2] * e2[0] - dd[0] * e2[2],
-                    dd[0] * e2[1] - dd[1] * e2[0]};
-    double det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
-    double inv = det != 0.0 ? 1.0 / det : 0.0;
-    double tv[3] = {double(o.x) - v0.x, double(o.y) - v0.y, double(o.z) - v0.z};
-    double b1 = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) * inv;
-    double qv[3] = {tv[1] * e1[2] - tv[2] * e1[1], tv[2] * e1[0] - tv[0] * e1[2],
-                    tv[0] * e1[1] - tv[1] * e1[0]};
-    double b2 = (dd[0] * qv[0] + dd[1] * qv[1] + dd[2] * qv[2]) * inv;
-    double t = (e2[0] * qv[0] + e2[1] * qv[1] + e2[2] * qv[2]) * inv;
-    b1 = std::min(std::max(b1, 0.0), 1.0);
-    b2 = std::min(std::max(b2, 0.0), 1.0 - b1);
-    double b0 = 1.0 - b1 - b2;
+    Vec3 e1 = v1 - v0, e2 = v2 - v0;
+    Vec3 pv = cross(d, e2);
+    float det = dot(e1, pv);
+    float inv = det != 0.f ? 1.f / det : 0.f;
+    Vec3 tv = o - v0;
+    float b1 = dot(tv, pv) * inv;
+    Vec3 qv = cross(tv, e1);
+    float b2 = dot(d, qv) * inv;
+    float t = dot(e2, qv) * inv;
+    b1 = std::min(std::max(b1, 0.f), 1.f);
+    b2 = std::min(std::max(b2, 0.f), 1.f - b1);
+    float b0 = 1.f - b1 - b2;
     SurfaceHit h;
     h.triangle = tri;
-    h.t = float(std::max(t, 0.0));
-    h.b1 = float(b1);
-    h.b2 = float(b2);
-    h.p = Vec3(float(b0 * v0.x + b1 * v1.x + b2 * v2.x), float(b0 * v0.y + b1 * v1.y + b2 * v2.y),
-               float(b0 * v0.z + b1 * v1.z + b2 * v2.z));
-    double ng[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                    e1[0] * e2[1] - e1[1] * e2[0]};
-    double len = std::sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
-    h.ng = len > 0 ? Vec3(float(ng[0] / len), float(ng[1] / len), float(ng[2] / len))
-                   : Vec3(0, 0, 1);
+    h.t = std::max(t, 0.f);
+    h.b1 = b1;
+    h.b2 = b2;
+    h.p = v0 * b0 + v1 * b1 + v2 * b2;
+    Vec3 ng = cross(e1, e2);
+    float len = length(ng);
+    h.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
     const float* n = scene.normals + 9 * size_t(tri);
-    Vec3 ns = load3(n) * float(b0) + load3(n + 3) * float(b1) + load3(n + 6) * float(b2);
+    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
     float ns_len = length(ns);
-    h.ns = ns_len > 0 ? ns / ns_len : h.ng;
+    h.ns = ns_len > 0.f ? ns / ns_len : h.ng;
     return h;
 }
 

@@ -92,7 +92,7 @@ struct Scene {
                const float* light_powers);
 };
 
-// A ray's hit, reconstructed in double precision from the triangle embree reported.
+// A ray's hit, reconstructed from the triangle embree reported.
 struct SurfaceHit {
     Vec3 p;           // position from barycentrics
     Vec3 ng;          // unit geometric normal, as the triangle's winding gives it
