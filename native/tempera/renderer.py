@@ -168,6 +168,30 @@ class Renderer:
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return Snapshot(image, var.astype(np.float32), int(count.sum()))
 
+    def image(self, out: np.ndarray | None = None) -> np.ndarray:
+        """snapshot().image alone, cheap enough to call while rendering (a display refresh).
+
+        out: an (H, W, 4) float32 array to fill, possibly a view (a flipped one, say).
+        """
+        h, w = self.scene.height, self.scene.width
+        if out is None:
+            out = np.empty((h, w, 4), np.float32)
+        if self.settings.algorithm != "pt":  # other films: no shortcut yet
+            out[...] = self.snapshot().image
+            return out
+        # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
+        total = np.array(self.workers[0].film_sum)
+        count = np.array(self.workers[0].film_count)
+        for worker in self.workers[1:]:
+            total += worker.film_sum
+            count += worker.film_count
+        np.maximum(count, 1.0, out=count)
+        np.divide(total, count[..., None], out=out[..., :3], casting="unsafe")
+        out[..., 3] = 1.0
+        if not np.isfinite(out).all():
+            np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        return out
+
     @property
     def elapsed(self) -> float:
         if self._start_time is None:
