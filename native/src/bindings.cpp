@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "mlt_bindings.h"
 #include "path_tracer.h"
 #include "scene.h"
 
@@ -136,6 +137,8 @@ NB_MODULE(_core, m) {
              [](PyPathTracer& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
              NoGil())
         .def("stop", [](PyPathTracer& t) { t.tracer->stop(); })
+        // Independent samples have no generations: the driver's outer loop ends at once.
+        .def("advance", [](PyPathTracer&) { return 0; })
         .def_prop_ro("ray_origins", [](PyPathTracer& t) { return rows3(t.wf().ray_origins(), t.wf().capacity()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("ray_directions", [](PyPathTracer& t) { return rows3(t.wf().ray_directions(), t.wf().capacity()); },
@@ -165,4 +168,6 @@ NB_MODULE(_core, m) {
             d["rejected"] = t.tracer->rejected();
             return d;
         });
+
+    bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
 }

@@ -14,11 +14,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import _core
+from . import mlt
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
 ALGORITHMS = ("pt", "pssmlt", "remlt")
-AVAILABLE_ALGORITHMS = ("pt",)
+AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
 
 
 @dataclass
@@ -30,6 +31,19 @@ class RenderSettings:
     threads: int = 0                # 0: one per core
     max_bounces: int | None = None  # None: the scene's (Cycles' max_bounces meaning)
     batch: int = 4096               # paths in flight per worker
+    # Metropolis (pssmlt, remlt); see tempera/mlt.py for the defaults' reasons.
+    # For them, spp counts proposals (path evaluations) per pixel, over all levels.
+    levels: int = 4                 # remlt: K, the ladder's levels
+    eps_ratio: float = 4.0          # remlt: eps_k = b * eps_ratio^(k-1), k >= 1
+    eps: tuple | None = None        # remlt: explicit eps_1..eps_{K-1} as multiples of b
+    exchange_interval: int = 1      # generations between exchange sweeps; 0: never
+    large_step_prob: float = 0.3
+    s1: float = 1.0 / 1024.0        # Kelemen's smallest and largest small-step sizes
+    s2: float = 1.0 / 64.0
+    combine: str = "mis"            # 'mis' (balance heuristic over levels) | 'level0'
+    chains: int = 4096              # chains per worker, all levels together
+    bootstrap: int = 0              # bootstrap samples per worker; at least 10 x chains
+    level_images: bool = False      # keep per-level images (Renderer.level_images())
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -48,6 +62,7 @@ class RenderSettings:
             raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
         if self.batch <= 0:
             raise SceneError("batch must be positive")
+        mlt.validate(self)
 
     @property
     def num_threads(self) -> int:
@@ -72,9 +87,12 @@ class Renderer:
         self.scene = NativeScene(data)
         n = settings.num_threads
         spp = settings.spp or 0
-        self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
-                                         num_workers=n, spp=spp, capacity=settings.batch)
-                        for w in range(n)]
+        if settings.algorithm in mlt.MLT_ALGORITHMS:
+            self.workers = mlt.make_workers(self.scene.core, settings, n)
+        else:
+            self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
+                                             num_workers=n, spp=spp, capacity=settings.batch)
+                            for w in range(n)]
         self._threads: list[threading.Thread] = []
         self._errors: list[BaseException] = []
         self._start_time = None
@@ -118,6 +136,8 @@ class Renderer:
                                 (deadline is not None and time.perf_counter() >= deadline)):
                 worker.stop()  # paths in flight finish their last bounces
                 stopped = True
+            if n == 0:
+                n = worker.advance()  # Metropolis: the next generation; path tracing: 0
 
     def wait(self, timeout: float | None = None) -> bool:
         """True when every worker has finished. Re-raises a worker's exception."""
@@ -147,8 +167,14 @@ class Renderer:
         return self.snapshot()
 
     # -- results ---------------------------------------------------------------------
+    @property
+    def is_mlt(self) -> bool:
+        return self.settings.algorithm in mlt.MLT_ALGORITHMS
+
     def snapshot(self) -> Snapshot:
         h, w = self.scene.height, self.scene.width
+        if self.is_mlt:
+            return self._mlt_snapshot()
         total = np.zeros((h, w, 3))
         total_sq = np.zeros((h, w, 3))
         count = np.zeros((h, w))
@@ -168,6 +194,25 @@ class Renderer:
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return Snapshot(image, var.astype(np.float32), int(count.sum()))
 
+    def _mlt_snapshot(self) -> Snapshot:
+        h, w = self.scene.height, self.scene.width
+        mean, _ = mlt.combined_image(self.workers, w, h)
+        image = np.empty((h, w, 4), np.float32)
+        image[..., :3] = mean
+        image[..., 3] = 1.0
+        np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        # One chain run gives no per-pixel variance; estimate it across seeds instead.
+        variance = np.zeros((h, w, 3), np.float32)
+        samples = int(sum(wk.stats()["mutations"] for wk in self.workers))
+        return Snapshot(image, variance, samples)
+
+    def level_images(self) -> np.ndarray | None:
+        """Metropolis only: each level's own estimate (K, H, W, 3) float32, if kept."""
+        if not self.is_mlt:
+            return None
+        levels = mlt.level_images(self.workers, self.scene.width, self.scene.height)
+        return None if levels is None else levels.astype(np.float32)
+
     @property
     def elapsed(self) -> float:
         if self._start_time is None:
@@ -180,7 +225,9 @@ class Renderer:
         fractions = []
         if s.time is not None:
             fractions.append(self.elapsed / s.time)
-        if s.spp is not None:
+        if s.spp is not None and self.is_mlt:
+            fractions.append(mlt.progress(self.workers))
+        elif s.spp is not None:
             done = sum(w.stats()["paths"] for w in self.workers)
             fractions.append(done / (s.spp * self.scene.width * self.scene.height))
         return float(min(1.0, max(fractions)))
@@ -189,11 +236,14 @@ class Renderer:
         totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
         for w in self.workers:
             for k, v in w.stats().items():
-                totals[k] += int(v)
+                if k in totals:
+                    totals[k] += int(v)
         elapsed = max(self.elapsed, 1e-9)
         traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
+        extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
         return {
+            **extra,
             "algorithm": self.settings.algorithm,
             "elapsed": self.elapsed,
             "threads": len(self.workers),

@@ -1,0 +1,53 @@
+// The levels' normalised targets and the balance heuristic that combines them.
+//
+// Level j samples p_j(x) = (I(x) + eps_j) / c_j with c_j = b + eps_j: the primary sample
+// space is the unit cube, so integral(I + eps_j) = b + eps_j exactly. With n_j samples at
+// level j, the balance-heuristic estimate of an integral of f is
+//     F = sum_k sum_i f(x_i) / sum_j n_j p_j(x_i),
+// and each level on its own gives sum_i f(x_i) c_k / (n_k (I(x_i) + eps_k)).
+// The mixture density is linear in I, so it costs one multiply-add per splat.
+#pragma once
+#include <cstddef>
+#include <vector>
+
+namespace tempera {
+
+class LevelMixture {
+  public:
+    LevelMixture() = default;
+    // eps: absolute eps_j; n: samples per level (any common scale; the population uses 1).
+    LevelMixture(double b, const std::vector<double>& eps, const std::vector<double>& n) {
+        set(b, eps, n);
+    }
+    // Reuses the storage: statistics may read a running population from another thread.
+    void set(double b, const std::vector<double>& eps, const std::vector<double>& n) {
+        b_ = b;
+        eps_.assign(eps.begin(), eps.end());
+        c_.resize(eps.size());
+        slope_ = offset_ = 0;
+        for (size_t j = 0; j < eps.size(); ++j) {
+            c_[j] = b + eps[j];
+            slope_ += n[j] / c_[j];
+            offset_ += n[j] * (eps[j] / c_[j]);  // eps/c first: stays <= 1 for eps = 1e30 b
+        }
+    }
+    int levels() const { return int(eps_.size()); }
+    double b() const { return b_; }
+    double eps(int j) const { return eps_[j]; }
+    double c(int j) const { return c_[j]; }
+    double density(int j, double I) const { return (I + eps_[j]) / c_[j]; }
+    // sum_j n_j p_j(I)
+    double mixture_density(double I) const { return I * slope_ + offset_; }
+    // Level k's own estimator weight c_k / (I + eps_k); 0 where that level cannot sample.
+    double level_weight(int k, double I) const {
+        double f = I + eps_[k];
+        return f > 0.0 ? c_[k] / f : 0.0;
+    }
+
+  private:
+    double b_ = 0;
+    std::vector<double> eps_, c_;
+    double slope_ = 0, offset_ = 0;
+};
+
+}  // namespace tempera

@@ -1,0 +1,141 @@
+// A population of Metropolis chains over primary sample space: Kelemen PSSMLT, and replica
+// exchange on relaxed targets (REMLT) when it has more than one level.
+//
+// The population is a set of ladders. Ladder l holds one chain per level k = 0..K-1, and
+// level k targets f_k(x) = I(x) + eps_k, eps_k = eps_rel[k] * b. PSSMLT is the one-level
+// ladder with eps_0 = 0. Chain c = l * K + k, which is also the chain's slot in the caller's
+// batch. The population does not know how a point is evaluated: the wavefront integrator
+// (mlt_integrator.h) traces paths, and the toy targets (toy_target.h) call a function, and
+// both drive exactly this code:
+//
+//   bootstrap:  for i < bootstrap_size(): record_bootstrap(i, value of keyed point i)
+//               finish_bootstrap(n)    b, its standard error, initial states ~ f_k
+//   generation: for every chain c: begin_proposal(c); sample(c, dim)...; record_proposal(c, v)
+//               step()                 accept/reject, expected-value splats, exchanges
+//
+// Every random decision comes from streams keyed by (seed, worker, chain) or
+// (seed, worker, ladder), so results do not depend on evaluation order.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+#include "level_mixture.h"
+#include "math.h"
+#include "mlt_sampler.h"
+#include "replica_exchange.h"
+#include "splat_film.h"
+
+namespace tempera {
+
+enum class Combine : int { Mis = 0, Level0 = 1 };
+
+struct MltConfig {
+    std::vector<double> eps_rel{0.0};  // eps_k / b, one per level
+    MutationParams mutation;
+    int exchange_interval = 1;         // generations between exchange sweeps; 0: never
+    Combine combine = Combine::Mis;
+    bool level_images = false;         // keep each level's own estimate as well
+    int chains = 4096;                 // all levels; rounded down to whole ladders (>= 1)
+    int64_t bootstrap = 0;             // raised to at least 10 x chains
+    uint64_t seed = 0;
+    int worker = 0;
+    void validate() const;             // throws std::invalid_argument
+};
+
+// One evaluation of a point: its contribution, the pixel it lands in, and the target
+// I = luminance. I < 0 marks a guarded value (NaN, infinite or negative): never accepted.
+struct PathValue {
+    Vec3 radiance;
+    int pixel = 0;
+    double I = 0;
+    bool valid() const { return I >= 0.0; }
+};
+PathValue make_path_value(const Vec3& radiance, int pixel);
+
+struct LevelStats {
+    uint64_t proposals = 0, accepted = 0, large_steps = 0, rejected = 0;
+    double acceptance_sum = 0;        // sum of acceptance probabilities
+    // Batch means of h = the expected-value splatted I, for the autocorrelation time.
+    double h_sum = 0, h_sq = 0, batch_sum = 0, batch_sq = 0;
+    uint64_t batches = 0;
+};
+
+class ChainPopulation {
+  public:
+    ChainPopulation(const MltConfig& config, int width, int height);
+
+    // -- bootstrap ------------------------------------------------------------------
+    int64_t bootstrap_size() const { return int64_t(boot_.size()); }
+    uint64_t bootstrap_key(int64_t i) const;
+    void record_bootstrap(int64_t i, const PathValue& v) { boot_[size_t(i)] = v; }
+    // Estimates b from the first `recorded` samples and draws each chain's initial state
+    // in proportion to its level's target. False, with message(), when b = 0: the image
+    // is black, and there is nothing to run.
+    bool finish_bootstrap(int64_t recorded);
+    // Toy targets: every chain starts at one point whose value is known, with b given.
+    void start_at_point(const float* x, int dims, const PathValue& value, double b);
+
+    // -- generations ----------------------------------------------------------------
+    int num_chains() const { return int(chains_.size()); }
+    int levels() const { return K_; }
+    int ladders() const { return ladders_; }
+    bool running() const { return running_; }
+    void begin_proposal(int c) {
+        chains_[c].sampler.start_iteration();
+    }
+    float sample(int c, int dim) { return chains_[c].sampler.get(dim); }
+    void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
+    void step();
+
+    // -- results --------------------------------------------------------------------
+    const SplatFilm& film() const { return film_; }
+    int64_t generations() const { return generation_; }
+    // Steps recorded at each level: the normalisation of the film's sums.
+    double steps_per_level() const { return double(generation_) * ladders_; }
+    double b() const { return mixture_.b(); }
+    double b_stderr() const { return b_stderr_; }
+    int64_t bootstrap_used() const { return boot_used_; }
+    uint64_t bootstrap_rejected() const { return boot_rejected_; }
+    const std::vector<LevelStats>& level_stats() const { return stats_; }
+    const ReplicaExchange& exchange() const { return exchange_; }
+    const LevelMixture& mixture() const { return mixture_; }
+    const std::string& message() const { return message_; }
+    void set_message(const std::string& m) { message_ = m; }
+    // Effective samples per level: steps / integrated autocorrelation time (batch means).
+    double effective_samples(int level) const;
+
+  private:
+    struct Chain {
+        PrimarySampleVector sampler;   // values, stamps, counters and random stream
+        PathValue current, proposal;
+    };
+    struct SlotBatch {                 // per (ladder, level): does not move with a swap
+        double sum = 0;
+        int len = 0;
+    };
+    static constexpr int kBatch = 32;  // steps per batch mean
+    void set_levels(double b);
+    void splat(int level, const PathValue& v, double weight);
+    void record_h(int c, double h);
+    uint64_t chain_key(int c) const;
+
+    MltConfig config_;
+    int K_, ladders_;
+    std::vector<Chain> chains_;
+    std::vector<SlotBatch> batch_;
+    std::vector<Rng> ladder_rng_;      // resampling and exchange decisions
+    std::vector<PathValue> boot_;
+    int64_t boot_used_ = 0;
+    uint64_t boot_rejected_ = 0;
+    double b_stderr_ = 0;
+    LevelMixture mixture_;
+    ReplicaExchange exchange_;
+    SplatFilm film_;
+    std::vector<LevelStats> stats_;
+    std::vector<double> ladder_I_;     // scratch for the exchange sweep
+    int64_t generation_ = 0;
+    bool running_ = false;
+    std::string message_;
+};
+
+}  // namespace tempera

@@ -1,0 +1,105 @@
+#include "mlt_integrator.h"
+
+#include <algorithm>
+
+namespace tempera {
+
+MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
+                             int64_t proposals)
+    : scene_(scene), population_(config, scene.camera.width, scene.camera.height),
+      slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
+      started_(population_.num_chains(), 0),
+      wavefront_(scene, population_.num_chains(), *this) {
+    if (proposals > 0) {
+        int64_t share = (proposals + num_workers - 1) / num_workers;
+        int64_t chains = population_.num_chains();
+        generation_budget_ = std::max<int64_t>(1, (share + chains - 1) / chains);
+    }
+}
+
+template <typename Uniform>
+CameraSample MltIntegrator::camera_sample(Uniform&& u) const {
+    const Camera& cam = scene_.camera;
+    float ux = u(kDimPixelX), uy = u(kDimPixelY);
+    int x = std::min(int(ux * float(cam.width)), cam.width - 1);
+    int y = std::min(int(uy * float(cam.height)), cam.height - 1);
+    CameraSample cs;
+    cs.pixel = y * cam.width + x;
+    cs.film_x = float(x) + 0.5f + filter_.sample(u(kDimFilterX));
+    cs.film_y = float(y) + 0.5f + filter_.sample(u(kDimFilterY));
+    return cs;
+}
+
+int MltIntegrator::start() {
+    phase_ = Phase::Bootstrap;
+    next_boot_ = 0;
+    return wavefront_.start();
+}
+
+int MltIntegrator::begin_generation() {
+    std::fill(started_.begin(), started_.end(), uint8_t(0));
+    return wavefront_.start();
+}
+
+int MltIntegrator::advance() {
+    switch (phase_) {
+        case Phase::Bootstrap:
+            // Every started sample has finished: the batch drained.
+            if (!population_.finish_bootstrap(next_boot_)) {
+                phase_ = Phase::Done;  // b = 0: a black image, and the population says why
+                return 0;
+            }
+            if (stopping()) {
+                population_.set_message("the render stopped before the first mutation: the image is black");
+                phase_ = Phase::Done;
+                return 0;
+            }
+            phase_ = Phase::Chains;
+            return begin_generation();
+        case Phase::Chains:
+            population_.step();
+            if (stopping() || (generation_budget_ > 0 && population_.generations() >= generation_budget_)) {
+                phase_ = Phase::Done;
+                return 0;
+            }
+            return begin_generation();
+        case Phase::Done:
+            break;
+    }
+    return 0;
+}
+
+bool MltIntegrator::start_path(int slot, CameraSample& sample) {
+    if (phase_ == Phase::Bootstrap) {
+        if (stopping() || next_boot_ >= population_.bootstrap_size()) return false;
+        int64_t i = next_boot_++;
+        uint64_t key = population_.bootstrap_key(i);
+        slot_sample_[slot] = i;
+        slot_key_[slot] = key;
+        sample = camera_sample([key](int dim) { return keyed_uniform(key, dim); });
+        return true;
+    }
+    if (phase_ == Phase::Chains) {
+        if (started_[slot]) return false;  // its proposal for this generation is done
+        started_[slot] = 1;
+        population_.begin_proposal(slot);
+        sample = camera_sample([this, slot](int dim) { return population_.sample(slot, dim); });
+        return true;
+    }
+    return false;
+}
+
+float MltIntegrator::sample(int slot, int dim) {
+    if (phase_ == Phase::Bootstrap) return keyed_uniform(slot_key_[slot], dim);
+    return population_.sample(slot, dim);
+}
+
+void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3& radiance) {
+    PathValue v = make_path_value(radiance, sample.pixel);
+    if (phase_ == Phase::Bootstrap)
+        population_.record_bootstrap(slot_sample_[slot], v);
+    else
+        population_.record_proposal(slot, v);
+}
+
+}  // namespace tempera

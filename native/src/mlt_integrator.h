@@ -1,0 +1,66 @@
+// PSSMLT and REMLT on the wavefront (--algorithm pssmlt | remlt): a ChainPopulation
+// whose points are evaluated by tracing paths.
+//
+// The wavefront runs in lockstep generations. The bootstrap phase traces independent
+// uniform points, refilling slots like the path tracer; then each generation traces one
+// proposal per chain (slot c is chain c) and leaves a slot idle once its proposal is done.
+// When the batch drains (n == 0) the Python driver calls advance(), which finishes the
+// bootstrap or steps the population (accept/reject, splats, exchanges) and starts the
+// next generation, returning its ray count; 0 means the budget is spent or stop() was called.
+//
+// The pixel is part of the primary sample: dimensions kDimPixelX/Y choose the film
+// position uniformly over the image, and the filter dimensions use the path tracer's
+// Blackman-Harris PixelFilter, so a small step moves the path across the film smoothly.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <vector>
+#include "film.h"
+#include "metropolis.h"
+#include "scene.h"
+#include "wavefront.h"
+
+namespace tempera {
+
+class MltIntegrator final : public PathSource {
+  public:
+    // proposals: the whole render's path budget over all workers (<= 0: unlimited, a
+    // time budget ends it through stop()). Each worker runs ceil(its share / chains)
+    // generations, so a fixed budget and thread count give a fixed image.
+    MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers, int64_t proposals);
+
+    Wavefront& wavefront() { return wavefront_; }
+    ChainPopulation& population() { return population_; }
+    int start();
+    int advance();
+    void stop() { stopping_.store(true, std::memory_order_relaxed); }
+    bool done() const { return phase_ == Phase::Done; }
+    bool in_bootstrap() const { return phase_ == Phase::Bootstrap; }
+    int64_t generation_budget() const { return generation_budget_; }
+    int64_t bootstrap_done() const { return next_boot_; }
+
+    bool start_path(int slot, CameraSample& sample) override;
+    float sample(int slot, int dim) override;
+    void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) override;
+
+  private:
+    enum class Phase { Bootstrap, Chains, Done };
+    template <typename Uniform>
+    CameraSample camera_sample(Uniform&& u) const;
+    int begin_generation();
+    bool stopping() const { return stopping_.load(std::memory_order_relaxed); }
+
+    const Scene& scene_;
+    PixelFilter filter_;
+    ChainPopulation population_;
+    Phase phase_ = Phase::Bootstrap;
+    int64_t generation_budget_ = -1;  // -1: unlimited
+    int64_t next_boot_ = 0;
+    std::vector<int64_t> slot_sample_;  // bootstrap: the sample each slot traces
+    std::vector<uint64_t> slot_key_;
+    std::vector<uint8_t> started_;      // chains: the slot's proposal began this generation
+    std::atomic<bool> stopping_{false};
+    Wavefront wavefront_;
+};
+
+}  // namespace tempera

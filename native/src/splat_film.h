@@ -1,0 +1,48 @@
+// The Metropolis film: weighted splats summed per pixel in float64, for the combined
+// estimate and (optionally) for each level's own estimate. Separate from the path tracer's
+// Film, which counts independent samples per pixel; here the normalisation (pixels / steps
+// per level) is applied when an image is read, because it is only known then.
+#pragma once
+#include <algorithm>
+#include <vector>
+#include "math.h"
+
+namespace tempera {
+
+class SplatFilm {
+  public:
+    SplatFilm(int width, int height, int levels, bool keep_levels)
+        : width_(width), height_(height), levels_(levels), keep_levels_(keep_levels),
+          combined_(size_t(width) * height * 3, 0.0),
+          per_level_(keep_levels ? size_t(levels) * width * height * 3 : 0, 0.0) {}
+
+    void add(int pixel, const Vec3& value, double weight) {
+        add_to(&combined_[3 * size_t(pixel)], value, weight);
+    }
+    void add_level(int level, int pixel, const Vec3& value, double weight) {
+        add_to(&per_level_[3 * (size_t(level) * width_ * height_ + size_t(pixel))], value, weight);
+    }
+
+    int width() const { return width_; }
+    int height() const { return height_; }
+    int levels() const { return levels_; }
+    bool keeps_levels() const { return keep_levels_; }
+    const std::vector<double>& combined() const { return combined_; }
+    const std::vector<double>& per_level() const { return per_level_; }  // (levels, H, W, 3)
+    void clear() {
+        std::fill(combined_.begin(), combined_.end(), 0.0);
+        std::fill(per_level_.begin(), per_level_.end(), 0.0);
+    }
+
+  private:
+    static void add_to(double* p, const Vec3& v, double w) {
+        p[0] += w * double(v.x);
+        p[1] += w * double(v.y);
+        p[2] += w * double(v.z);
+    }
+    int width_, height_, levels_;
+    bool keep_levels_;
+    std::vector<double> combined_, per_level_;
+};
+
+}  // namespace tempera
