@@ -38,14 +38,21 @@ PathValue make_path_value(const Vec3& radiance, int pixel) {
     return v;
 }
 
-ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height)
+ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height, int max_dims)
     : config_(config), K_(int(config.eps_rel.size())),
       ladders_(std::max(1, config.chains / std::max(1, int(config.eps_rel.size())))),
       film_(width, height, int(config.eps_rel.size()), config.level_images) {
     config_.validate();
     chains_.resize(size_t(ladders_) * K_);
+    samples_.resize(num_chains(), max_dims, config_.mutation);
+    at_level_.resize(chains_.size());
+    for (int c = 0; c < num_chains(); ++c) {
+        at_level_[c] = c;
+        chains_[c].level = c % K_;
+    }
     batch_.resize(chains_.size());
     ladder_rng_.resize(ladders_);
+    ladder_steps_.assign(ladders_, 0);
     for (int l = 0; l < ladders_; ++l)
         ladder_rng_[l].seed(hash_key(config_.seed, uint64_t(config_.worker), kTagLadder),
                             uint64_t(l));
@@ -112,11 +119,9 @@ bool ChainPopulation::finish_bootstrap(int64_t recorded) {
             auto weight = [&](int64_t j) { const PathValue& v = boot_[size_t(j)];
                                            return v.valid() ? v.I + eps : 0.0; };
             while (i > 0 && !(weight(i) > 0.0)) --i;
-            int c = l * K_ + k;
-            Chain& ch = chains_[c];
-            ch.sampler.reset(bootstrap_key(i), chain_key(c));
-            ch.sampler.set_params(config_.mutation);
-            ch.current = boot_[size_t(i)];
+            int c = at_level_[size_t(l) * K_ + k];
+            samples_.reset(c, bootstrap_key(i), chain_key(c));
+            chains_[c].current = boot_[size_t(i)];
         }
     }
     boot_.clear();
@@ -129,11 +134,9 @@ void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& 
     if (!value.valid() || !(b > 0.0)) throw std::invalid_argument("the start point needs I >= 0 and b > 0");
     set_levels(b);
     for (int c = 0; c < num_chains(); ++c) {
-        Chain& ch = chains_[c];
-        ch.sampler.reset(chain_key(c) ^ kTagBootstrap, chain_key(c));
-        ch.sampler.set_params(config_.mutation);
-        for (int d = 0; d < dims; ++d) ch.sampler.set_initial(d, x[d]);
-        ch.current = value;
+        samples_.reset(c, chain_key(c) ^ kTagBootstrap, chain_key(c));
+        for (int d = 0; d < dims; ++d) samples_.set_initial(c, d, x[d]);
+        chains_[c].current = value;
     }
     boot_.clear();
     running_ = true;
@@ -150,10 +153,11 @@ void ChainPopulation::splat(int level, const PathValue& v, double weight) {
 }
 
 void ChainPopulation::record_h(int c, double h) {
-    LevelStats& s = stats_[c % K_];
+    int k = chains_[c].level;
+    LevelStats& s = stats_[k];
     s.h_sum += h;
     s.h_sq += h * h;
-    SlotBatch& bt = batch_[c];
+    SlotBatch& bt = batch_[size_t(c / K_) * K_ + k];  // the (ladder, level) time series
     bt.sum += h;
     if (++bt.len == kBatch) {
         double m = bt.sum / kBatch;
@@ -165,49 +169,53 @@ void ChainPopulation::record_h(int c, double h) {
     }
 }
 
-void ChainPopulation::step() {
-    if (!running_) return;
-    for (int c = 0; c < num_chains(); ++c) {
-        int k = c % K_;
-        Chain& ch = chains_[c];
-        LevelStats& s = stats_[k];
-        const PathValue& x = ch.current;
-        const PathValue& y = ch.proposal;
-        double a = 0.0;
-        if (!y.valid()) {
-            ++s.rejected;
-        } else {
-            double eps = mixture_.eps(k), fx = x.I + eps, fy = y.I + eps;
-            a = fx > 0.0 ? std::min(1.0, fy / fx) : 1.0;
-        }
-        ++s.proposals;
-        if (ch.sampler.large_step()) ++s.large_steps;
-        s.acceptance_sum += a;
-        // Expected-value splatting: the proposal with weight a, the current state with 1 - a.
-        splat(k, y, a);
-        splat(k, x, 1.0 - a);
-        record_h(c, a * (y.valid() ? y.I : 0.0) + (1.0 - a) * x.I);
-        // Always draw the decision, so the streams do not depend on a.
-        double u = ch.sampler.rng().uniform_double();
-        if (u < a) {
-            ch.current = y;
-            ch.sampler.accept();
-            ++s.accepted;
-        } else {
-            ch.sampler.reject();
-        }
+void ChainPopulation::step_chain(int c) {
+    Chain& ch = chains_[c];
+    int k = ch.level;
+    LevelStats& s = stats_[k];
+    const PathValue& x = ch.current;
+    const PathValue& y = ch.proposal;
+    double a = 0.0;
+    if (!y.valid()) {
+        ++s.rejected;
+    } else {
+        double eps = mixture_.eps(k), fx = x.I + eps, fy = y.I + eps;
+        a = fx > 0.0 ? std::min(1.0, fy / fx) : 1.0;
     }
-    ++generation_;
+    ++s.proposals;
+    if (samples_.large_step(c)) ++s.large_steps;
+    s.acceptance_sum += a;
+    // Expected-value splatting: the proposal with weight a, the current state with 1 - a.
+    splat(k, y, a);
+    splat(k, x, 1.0 - a);
+    record_h(c, a * (y.valid() ? y.I : 0.0) + (1.0 - a) * x.I);
+    // Always draw the decision, so the streams do not depend on a.
+    double u = samples_.rng(c).uniform_double();
+    if (u < a) {
+        ch.current = y;
+        samples_.accept(c);
+        ++s.accepted;
+    } else {
+        samples_.reject(c);
+    }
+}
+
+void ChainPopulation::step_ladder(int l) {
+    if (!running_) return;
+    int32_t* at = &at_level_[size_t(l) * K_];
+    for (int k = 0; k < K_; ++k) step_chain(at[k]);
+    int64_t t = ++ladder_steps_[l];
+    ++total_steps_;
     int interval = config_.exchange_interval;
-    if (K_ > 1 && interval > 0 && generation_ % interval == 0) {
-        int parity = int((generation_ / interval) & 1);
-        for (int l = 0; l < ladders_; ++l) {
-            Chain* ladder = &chains_[size_t(l) * K_];
-            for (int k = 0; k < K_; ++k) ladder_I_[k] = ladder[k].current.I;
-            // Whole chains move: sampler state, stamps, stream and current value together.
-            exchange_.sweep(ladder_I_.data(), parity, ladder_rng_[l],
-                            [ladder](int k) { std::swap(ladder[k], ladder[k + 1]); });
-        }
+    if (K_ > 1 && interval > 0 && t % interval == 0) {
+        int parity = int((t / interval) & 1);
+        for (int k = 0; k < K_; ++k) ladder_I_[k] = chains_[at[k]].current.I;
+        // Whole chains move: sampler state, stamps, stream and current value together.
+        exchange_.sweep(ladder_I_.data(), parity, ladder_rng_[l], [this, at](int k) {
+            std::swap(at[k], at[k + 1]);
+            chains_[at[k]].level = k;
+            chains_[at[k + 1]].level = k + 1;
+        });
     }
 }
 

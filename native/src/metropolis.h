@@ -3,15 +3,21 @@
 //
 // The population is a set of ladders. Ladder l holds one chain per level k = 0..K-1, and
 // level k targets f_k(x) = I(x) + eps_k, eps_k = eps_rel[k] * b. PSSMLT is the one-level
-// ladder with eps_0 = 0. Chain c = l * K + k, which is also the chain's slot in the caller's
-// batch. The population does not know how a point is evaluated: the wavefront integrator
+// ladder with eps_0 = 0. Ladder l owns chains l*K .. l*K+K-1 (a chain's index is also its
+// slot in the caller's batch); exchanges permute which of them sits at which level, so a
+// chain keeps its whole sampler state when it moves. The population does not know how a
+// point is evaluated: the wavefront integrator
 // (mlt_integrator.h) traces paths, and the toy targets (toy_target.h) call a function, and
 // both drive exactly this code:
 //
 //   bootstrap:  for i < bootstrap_size(): record_bootstrap(i, value of keyed point i)
 //               finish_bootstrap(n)    b, its standard error, initial states ~ f_k
-//   generation: for every chain c: begin_proposal(c); sample(c, dim)...; record_proposal(c, v)
-//               step()                 accept/reject, expected-value splats, exchanges
+//   a step:     for every chain c of ladder l: begin_proposal(c); sample(c, dim)...;
+//               record_proposal(c, v); then step_ladder(l): accept/reject, expected-value
+//               splats, and every exchange_interval steps an exchange sweep.
+//               step() steps every ladder: a whole generation.
+// Every step of a ladder adds one sample to each of its levels, so all levels hold the same
+// number of samples, which the balance-heuristic normalisation relies on.
 //
 // Every random decision comes from streams keyed by (seed, worker, chain) or
 // (seed, worker, ladder), so results do not depend on evaluation order.
@@ -62,7 +68,8 @@ struct LevelStats {
 
 class ChainPopulation {
   public:
-    ChainPopulation(const MltConfig& config, int width, int height);
+    // max_dims: the most primary-sample dimensions a point can read.
+    ChainPopulation(const MltConfig& config, int width, int height, int max_dims);
 
     // -- bootstrap ------------------------------------------------------------------
     int64_t bootstrap_size() const { return int64_t(boot_.size()); }
@@ -80,18 +87,21 @@ class ChainPopulation {
     int levels() const { return K_; }
     int ladders() const { return ladders_; }
     bool running() const { return running_; }
-    void begin_proposal(int c) {
-        chains_[c].sampler.start_iteration();
-    }
-    float sample(int c, int dim) { return chains_[c].sampler.get(dim); }
+    void begin_proposal(int c) { samples_.start_iteration(c); }
+    float sample(int c, int dim) { return samples_.get(c, dim); }
+    void prefetch(int c, int dim) const { samples_.prefetch(c, dim); }
+    int level_of(int c) const { return chains_[c].level; }
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
-    void step();
+    void step_ladder(int l);
+    void step() { for (int l = 0; l < ladders_; ++l) step_ladder(l); }
+    int64_t ladder_steps(int l) const { return ladder_steps_[l]; }
 
     // -- results --------------------------------------------------------------------
     const SplatFilm& film() const { return film_; }
-    int64_t generations() const { return generation_; }
+    // Steps per ladder, on average (ladders may be a step apart while a render runs).
+    int64_t generations() const { return total_steps_ / ladders_; }
     // Steps recorded at each level: the normalisation of the film's sums.
-    double steps_per_level() const { return double(generation_) * ladders_; }
+    double steps_per_level() const { return double(total_steps_); }
     double b() const { return mixture_.b(); }
     double b_stderr() const { return b_stderr_; }
     int64_t bootstrap_used() const { return boot_used_; }
@@ -106,8 +116,8 @@ class ChainPopulation {
 
   private:
     struct Chain {
-        PrimarySampleVector sampler;   // values, stamps, counters and random stream
         PathValue current, proposal;
+        int level = 0;                 // where exchanges have put it in its ladder
     };
     struct SlotBatch {                 // per (ladder, level): does not move with a swap
         double sum = 0;
@@ -116,12 +126,15 @@ class ChainPopulation {
     static constexpr int kBatch = 32;  // steps per batch mean
     void set_levels(double b);
     void splat(int level, const PathValue& v, double weight);
+    void step_chain(int c);
     void record_h(int c, double h);
     uint64_t chain_key(int c) const;
 
     MltConfig config_;
     int K_, ladders_;
     std::vector<Chain> chains_;
+    PrimarySamplePool samples_;        // every chain's point: values, stamps, streams
+    std::vector<int32_t> at_level_;    // ladder l, level k -> chain index
     std::vector<SlotBatch> batch_;
     std::vector<Rng> ladder_rng_;      // resampling and exchange decisions
     std::vector<PathValue> boot_;
@@ -133,7 +146,8 @@ class ChainPopulation {
     SplatFilm film_;
     std::vector<LevelStats> stats_;
     std::vector<double> ladder_I_;     // scratch for the exchange sweep
-    int64_t generation_ = 0;
+    std::vector<int64_t> ladder_steps_;
+    int64_t total_steps_ = 0;          // over all ladders
     bool running_ = false;
     std::string message_;
 };

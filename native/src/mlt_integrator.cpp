@@ -4,11 +4,20 @@
 
 namespace tempera {
 
+namespace {
+// A path scatters at most max_bounces + 1 times (Cycles' convention, see wavefront.cpp),
+// and each scattering reads one block.
+int max_path_dims(const Scene& scene) {
+    return kDimsCamera + (std::max(scene.max_bounces, 0) + 2) * kDimsPerBounce;
+}
+}  // namespace
+
 MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
                              int64_t proposals)
-    : scene_(scene), population_(config, scene.camera.width, scene.camera.height),
+    : scene_(scene),
+      population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene)),
       slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
-      started_(population_.num_chains(), 0),
+      ready_(population_.num_chains(), 0),
       wavefront_(scene, population_.num_chains(), *this) {
     if (proposals > 0) {
         int64_t share = (proposals + num_workers - 1) / num_workers;
@@ -37,7 +46,7 @@ int MltIntegrator::start() {
 }
 
 int MltIntegrator::begin_generation() {
-    std::fill(started_.begin(), started_.end(), uint8_t(0));
+    std::fill(ready_.begin(), ready_.end(), uint8_t(1));
     return wavefront_.start();
 }
 
@@ -80,13 +89,17 @@ bool MltIntegrator::start_path(int slot, CameraSample& sample) {
         return true;
     }
     if (phase_ == Phase::Chains) {
-        if (started_[slot]) return false;  // its proposal for this generation is done
-        started_[slot] = 1;
+        if (!ready_[slot]) return false;  // its proposal for this generation is done
+        ready_[slot] = 0;
         population_.begin_proposal(slot);
         sample = camera_sample([this, slot](int dim) { return population_.sample(slot, dim); });
         return true;
     }
     return false;
+}
+
+void MltIntegrator::prefetch(int slot, int dim) const {
+    if (phase_ == Phase::Chains) population_.prefetch(slot, dim);
 }
 
 float MltIntegrator::sample(int slot, int dim) {
@@ -96,10 +109,11 @@ float MltIntegrator::sample(int slot, int dim) {
 
 void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3& radiance) {
     PathValue v = make_path_value(radiance, sample.pixel);
-    if (phase_ == Phase::Bootstrap)
+    if (phase_ == Phase::Bootstrap) {
         population_.record_bootstrap(slot_sample_[slot], v);
-    else
-        population_.record_proposal(slot, v);
+        return;
+    }
+    population_.record_proposal(slot, v);
 }
 
 }  // namespace tempera

@@ -1,12 +1,16 @@
 // PSSMLT and REMLT on the wavefront (--algorithm pssmlt | remlt): a ChainPopulation
 // whose points are evaluated by tracing paths.
 //
-// The wavefront runs in lockstep generations. The bootstrap phase traces independent
-// uniform points, refilling slots like the path tracer; then each generation traces one
-// proposal per chain (slot c is chain c) and leaves a slot idle once its proposal is done.
-// When the batch drains (n == 0) the Python driver calls advance(), which finishes the
-// bootstrap or steps the population (accept/reject, splats, exchanges) and starts the
-// next generation, returning its ray count; 0 means the budget is spent or stop() was called.
+// Phases, each ended by the batch draining (n == 0), when the Python driver calls advance():
+// - bootstrap: independent uniform points, refilling slots like the path tracer;
+//   advance() estimates b, draws the initial states and starts the chains;
+// - chains, in lockstep generations: slot c traces one proposal of chain c, then stays
+//   idle; advance() steps every ladder (accept/reject, splats, exchanges) and starts the
+//   next generation, or returns 0 when the budget is spent or stop() was called.
+// Lockstep keeps every chain at the same number of steps even when a time budget stops the
+// render. Letting each ladder run on as soon as its own proposals are in keeps batches
+// fuller, but measured only ~5% less CPU time, and then a time budget would stop chains in
+// regions of long paths after fewer steps than the others: a bias.
 //
 // The pixel is part of the primary sample: dimensions kDimPixelX/Y choose the film
 // position uniformly over the image, and the filter dimensions use the path tracer's
@@ -41,6 +45,7 @@ class MltIntegrator final : public PathSource {
 
     bool start_path(int slot, CameraSample& sample) override;
     float sample(int slot, int dim) override;
+    void prefetch(int slot, int dim) const override;
     void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) override;
 
   private:
@@ -58,7 +63,7 @@ class MltIntegrator final : public PathSource {
     int64_t next_boot_ = 0;
     std::vector<int64_t> slot_sample_;  // bootstrap: the sample each slot traces
     std::vector<uint64_t> slot_key_;
-    std::vector<uint8_t> started_;      // chains: the slot's proposal began this generation
+    std::vector<uint8_t> ready_;        // chains: the slot has not started this generation
     std::atomic<bool> stopping_{false};
     Wavefront wavefront_;
 };

@@ -1,4 +1,4 @@
-// One Markov chain's point in primary sample space, evaluated lazily (Kelemen et al. 2002).
+// The Markov chains' points in primary sample space, evaluated lazily (Kelemen et al. 2002).
 //
 // A path reads coordinates by dimension. Only the coordinates a proposal actually reads are
 // mutated, and each one remembers the iteration that last changed it (its stamp). When a
@@ -8,10 +8,17 @@
 // A rejection restores the coordinates it touched and un-counts the iteration, so stamps
 // count accepted iterations only.
 //
-// The whole object (values, stamps, counters and its random stream) is one chain's state:
-// replica exchange swaps whole samplers, never bare coordinate vectors, because stamps
-// are only meaningful against their own sampler's counters.
+// One chain's sampler state is its block of coordinates (values, stamps, backups) plus its
+// counters and random stream; stamps are only meaningful against their own counters, so
+// that whole state always travels together. Replica exchange moves chains between levels
+// by index, which keeps each chain's state intact without copying it.
+//
+// Layout: all chains' blocks live in one array, chain after chain, max_dims coordinates
+// each. The wavefront visits chains in increasing slot order and each bounce reads a few
+// adjacent coordinates, so the reads stream through memory (and prefetch() hides the gaps).
+// Thousands of separately allocated vectors made this the renderer's hottest cache miss.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -33,130 +40,163 @@ inline float keyed_uniform(uint64_t key, int dim) {
     return float(h >> 40) * 0x1p-24f;
 }
 
-class PrimarySampleVector {
+class PrimarySamplePool {
   public:
-    // The point of bootstrap sample `init_key`, at iteration 0, with its own random stream.
-    void reset(uint64_t init_key, uint64_t rng_key) {
-        init_key_ = init_key;
-        x_.clear();
-        touched_.clear();
-        iteration_ = 0;
-        last_large_ = 0;
-        large_ = false;
-        rng_.seed(rng_key, 0x9e3779b97f4a7c15ull);
-    }
-    // Overrides the initial value of one coordinate (toy targets start chains at a point).
-    void set_initial(int dim, float value) {
-        grow(dim);
-        x_[dim].value = value;
-    }
-
-    void set_params(const MutationParams& p) {
-        s2_ = p.s2;
-        log_ratio_ = std::log(p.s2 / p.s1);
+    // chains x max_dims coordinates. A path that reads beyond max_dims gets independent
+    // uniforms there (callers size max_dims so that no path does).
+    void resize(int chains, int max_dims, const MutationParams& p) {
+        max_dims_ = max_dims;
+        coords_.assign(size_t(chains) * max_dims, Coordinate{});
+        state_.assign(size_t(chains), ChainState{});
+        s2_ = float(p.s2);
+        // exp(-ln(s2/s1) t) on a grid of t in [0, 1]; linear interpolation between nodes
+        // is within 1e-6 relative (the curvature over a cell is (ln(s2/s1)/1024)^2 / 8).
+        double log_ratio = std::log(p.s2 / p.s1);
+        for (int i = 0; i <= kExpCells; ++i)
+            exp_table_[i] = float(p.s2 * std::exp(-log_ratio * double(i) / kExpCells));
         large_step_prob_ = p.large_step_prob;
         // Variance of one small step, for the Gaussian stand-in when many steps are owed.
-        double l2 = 2.0 * log_ratio_;
-        step_variance_ = p.s2 * p.s2 * (l2 > 0 ? (1.0 - std::exp(-l2)) / l2 : 1.0);
+        double l2 = 2.0 * std::log(p.s2 / p.s1);
+        step_sigma_ = float(p.s2 * std::sqrt(l2 > 0 ? (1.0 - std::exp(-l2)) / l2 : 1.0));
+    }
+    int chains() const { return int(state_.size()); }
+    int max_dims() const { return max_dims_; }
+
+    // Chain c at iteration 0, at the point of bootstrap sample `init_key`, with its own stream.
+    void reset(int c, uint64_t init_key, uint64_t rng_key) {
+        ChainState& s = state_[c];
+        s = ChainState{};
+        s.rng.seed(rng_key, 0x9e3779b97f4a7c15ull);
+        Coordinate* x = block(c);
+        for (int d = 0; d < max_dims_; ++d) x[d] = Coordinate{keyed_uniform(init_key, d), 0, 0, 0};
+    }
+    // Overrides one initial coordinate (toy targets start chains at a chosen point).
+    void set_initial(int c, int dim, float value) {
+        if (dim < max_dims_) block(c)[dim].value = value;
     }
 
-    void start_iteration() {
-        ++iteration_;
-        touched_.clear();
-        large_ = large_step_prob_ > 0 && rng_.uniform_double() < large_step_prob_;
+    void start_iteration(int c) {
+        ChainState& s = state_[c];
+        ++s.iteration;
+        s.touched_end = 0;
+        s.large = large_step_prob_ > 0 && s.rng.uniform_double() < large_step_prob_;
     }
-    bool large_step() const { return large_; }
+    bool large_step(int c) const { return state_[c].large; }
 
-    // The proposal's value of coordinate `dim`, mutated on first use in this iteration.
-    float get(int dim) {
-        grow(dim);
-        Coordinate& c = x_[dim];
-        if (c.stamp == iteration_) return c.value;  // already read in this proposal
-        c.backup_value = c.value;
-        c.backup_stamp = c.stamp;
-        touched_.push_back(dim);
-        if (c.stamp < last_large_) {
-            // Not read since the last accepted large step: it is a fresh uniform point there,
-            // and small steps applied to a uniform point leave it uniform.
-            c.value = rng_.uniform();
-        } else if (large_) {
-            c.value = rng_.uniform();
+    // The proposal's value of coordinate `dim` of chain c, mutated on first use this iteration.
+    float get(int c, int dim) {
+        ChainState& s = state_[c];
+        if (__builtin_expect(dim >= max_dims_, 0)) return s.rng.uniform();
+        Coordinate& x = coords_[size_t(c) * max_dims_ + dim];
+        int32_t it = s.iteration, stamp = x.stamp;
+        if (stamp == it) return x.value;  // already read in this proposal
+        float v = x.value;
+        x.backup_value = v;
+        x.backup_stamp = stamp;
+        s.touched_end = std::max(s.touched_end, dim + 1);
+        uint32_t bits = s.rng.next_u32();
+        if (__builtin_expect(it - stamp == 1, 1)) {
+            // The common case: the current state read it too. Both candidates are cheap,
+            // and selecting avoids a branch the random large steps would mispredict.
+            float fresh = float(bits >> 8) * 0x1p-24f;
+            float moved = kelemen_step(bits, v);
+            v = (s.large || stamp < s.last_large) ? fresh : moved;
+        } else if (s.large || stamp < s.last_large) {
+            // A large step draws afresh; so does a coordinate not read since the last
+            // accepted large step, which is a fresh uniform there, and small steps applied
+            // to a uniform point leave it uniform.
+            v = float(bits >> 8) * 0x1p-24f;
         } else {
-            c.value = perturb(c.value, iteration_ - c.stamp);
+            v = perturb(s.rng, bits, v, it - stamp);
         }
-        c.stamp = iteration_;
-        return c.value;
+        x.value = v;
+        x.stamp = it;
+        return v;
     }
 
-    void accept() {
-        if (large_) last_large_ = iteration_;
+    void accept(int c) {
+        ChainState& s = state_[c];
+        if (s.large) s.last_large = s.iteration;
     }
-    void reject() {
-        for (int dim : touched_) {
-            Coordinate& c = x_[dim];
-            c.value = c.backup_value;
-            c.stamp = c.backup_stamp;
-        }
-        touched_.clear();
-        --iteration_;
+    void reject(int c) {
+        ChainState& s = state_[c];
+        Coordinate* x = block(c);
+        for (int d = 0; d < s.touched_end; ++d)
+            if (x[d].stamp == s.iteration) {
+                x[d].value = x[d].backup_value;
+                x[d].stamp = x[d].backup_stamp;
+            }
+        s.touched_end = 0;
+        --s.iteration;
     }
 
     // The chain's own stream: it also draws the acceptance decisions.
-    Rng& rng() { return rng_; }
-    int64_t iteration() const { return iteration_; }
-    int size() const { return int(x_.size()); }
+    Rng& rng(int c) { return state_[c].rng; }
+    // Hints that chain c will soon read coordinates from `dim` on (a bounce's block).
+    void prefetch(int c, int dim) const {
+        if (dim >= max_dims_) return;
+        const Coordinate* x = coords_.data() + size_t(c) * max_dims_ + dim;
+        __builtin_prefetch(x, 1);
+        __builtin_prefetch(reinterpret_cast<const char*>(x) + 64, 1);
+        __builtin_prefetch(&state_[c], 1);
+    }
 
   private:
     struct Coordinate {
-        float value = 0;
-        int64_t stamp = 0;
-        float backup_value = 0;
-        int64_t backup_stamp = 0;
+        float value;
+        int32_t stamp;          // accepted iterations of its chain: far below 2^31
+        float backup_value;     // the value before this iteration touched it
+        int32_t backup_stamp;
     };
-    // Coordinates beyond the end start at the bootstrap sample's values, stamped 0.
-    void grow(int dim) {
-        while (int(x_.size()) <= dim) {
-            Coordinate c;
-            c.value = keyed_uniform(init_key_, int(x_.size()));
-            x_.push_back(c);
-        }
-    }
+    struct ChainState {
+        Rng rng;
+        int32_t iteration = 0, last_large = 0;
+        int32_t touched_end = 0;  // coordinates [0, touched_end) may need restoring
+        bool large = false;
+    };
+    Coordinate* block(int c) { return coords_.data() + size_t(c) * max_dims_; }
+
     // Kelemen's exponential offset: magnitude s2 * exp(-ln(s2/s1) u), in [s1, s2], random
-    // sign, wrapped onto the unit torus so the proposal stays symmetric.
-    float kelemen_step(float v) {
-        uint32_t bits = rng_.next_u32();
-        double u = double(bits >> 1) * 0x1p-31;
-        double offset = s2_ * std::exp(-log_ratio_ * u);
-        double w = double(v) + ((bits & 1u) ? offset : -offset);
-        return wrap(w);
+    // sign, wrapped onto the unit torus so the proposal stays symmetric. The exponential
+    // comes from a table: one call per coordinate per proposal made expf a hot spot.
+    float kelemen_step(uint32_t bits, float v) const {
+        // Bits 31..22 pick the cell, 21..1 the position in it, bit 0 the sign.
+        uint32_t cell = bits >> 22;
+        float frac = float((bits >> 1) & 0x1fffffu) * 0x1p-21f;
+        float offset = exp_table_[cell] + frac * (exp_table_[cell + 1] - exp_table_[cell]);
+        // The sign goes straight into the float's sign bit, and the wrap (|offset| <= 0.5,
+        // so one add or subtract of 1 suffices) uses selects: random signs would make
+        // branches mispredict half the time.
+        float w = v + bits_float(float_bits(offset) ^ (bits << 31));
+        w += w < 0.f ? 1.f : 0.f;
+        w -= w >= 1.f ? 1.f : 0.f;
+        return std::min(w, kOneMinusEpsilon);  // -tiny + 1 rounds to 1
     }
-    float perturb(float v, int64_t owed) {
+    // `owed` > 1 small steps, the first drawn from `bits`.
+    float perturb(Rng& rng, uint32_t bits, float v, int32_t owed) const {
         // Owed steps beyond a few dozen are replaced by their sum's Gaussian limit: exact
         // enough for a coordinate the current state does not use, and O(1) to draw.
-        constexpr int64_t kExactSteps = 16;
+        constexpr int32_t kExactSteps = 16;
         if (owed <= kExactSteps) {
-            for (int64_t i = 0; i < owed; ++i) v = kelemen_step(v);
+            v = kelemen_step(bits, v);
+            for (int32_t i = 1; i < owed; ++i) v = kelemen_step(rng.next_u32(), v);
             return v;
         }
-        double u1 = 1.0 - rng_.uniform_double(), u2 = rng_.uniform_double();
+        double u1 = 1.0 - double(bits) * 0x1p-32, u2 = rng.uniform_double();
         double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-        return wrap(double(v) + g * std::sqrt(step_variance_ * double(owed)));
-    }
-    static float wrap(double w) {
+        double w = double(v) + g * double(step_sigma_) * std::sqrt(double(owed));
         w -= std::floor(w);
         float f = float(w);
-        // A value that rounds up to exactly 1.0 is clamped just below it.
-        return f < 1.f ? f : kOneMinusEpsilon;
+        return f < 1.f ? f : kOneMinusEpsilon;  // a value that rounds up to 1 stays below it
     }
 
-    std::vector<Coordinate> x_;
-    std::vector<int32_t> touched_;
-    int64_t iteration_ = 0, last_large_ = 0;
-    bool large_ = false;
-    uint64_t init_key_ = 0;
-    Rng rng_;
-    double s2_ = 1.0 / 64.0, log_ratio_ = std::log(16.0), large_step_prob_ = 0.3;
-    double step_variance_ = 0;
+    int max_dims_ = 0;
+    std::vector<Coordinate> coords_;
+    std::vector<ChainState> state_;
+    static constexpr int kExpCells = 1024;
+    float exp_table_[kExpCells + 1] = {};
+    float s2_ = 1.f / 64.f, step_sigma_ = 0.f;
+    double large_step_prob_ = 0.3;
 };
 
 }  // namespace tempera

@@ -15,7 +15,7 @@ ToyTarget::ToyTarget(std::vector<double> grid, int rows, int cols, int extra_dim
 }
 
 ToyMetropolis::ToyMetropolis(const ToyTarget& target, const MltConfig& config)
-    : target_(target), population_(config, target.cols(), 1) {}
+    : target_(target), population_(config, target.cols(), 1, target.dims()) {}
 
 bool ToyMetropolis::bootstrap() {
     int64_t n = population_.bootstrap_size();

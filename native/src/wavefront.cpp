@@ -137,7 +137,12 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
     stats_.rays += uint64_t(count);
     num_rays_ = 0;
     num_shadow_ = 0;
+    constexpr int kLookahead = 8;  // rays ahead whose sampler state is fetched early
     for (int i = 0; i < count; ++i) {
+        if (i + kLookahead < count) {
+            int ahead = ray_slot_[i + kLookahead];
+            source_.prefetch(ahead, kDimsCamera + paths_[ahead].depth * kDimsPerBounce);
+        }
         int slot = ray_slot_[i];
         Vec3 o = load3(&ray_o_[3 * size_t(i)]), d = load3(&ray_d_[3 * size_t(i)]);
         shade(slot, prim[i], o, d);

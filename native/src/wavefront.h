@@ -40,6 +40,9 @@ class PathSource {
     // A new path for this slot, or false when the source has none to give now.
     virtual bool start_path(int slot, CameraSample& sample) = 0;
     virtual float sample(int slot, int dim) = 0;
+    // A hint that the slot's path will soon read dimensions from `dim` on, so a source that
+    // keeps per-slot state can fetch it into cache while other paths are being shaded.
+    virtual void prefetch(int slot, int dim) const { (void)slot; (void)dim; }
     // radiance may be non-finite: the source decides how to reject and count it.
     virtual void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) = 0;
 };
