@@ -219,6 +219,15 @@ void ChainPopulation::step_ladder(int l) {
     }
 }
 
+void ChainPopulation::clear_estimates() {
+    film_.clear();
+    for (LevelStats& s : stats_) s = LevelStats{};
+    for (SlotBatch& b : batch_) b = SlotBatch{};
+    exchange_.clear_counts();
+    total_steps_ = 0;
+    // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
+}
+
 double ChainPopulation::effective_samples(int level) const {
     const LevelStats& s = stats_[level];
     double n = double(s.proposals);

@@ -94,6 +94,8 @@ class ChainPopulation {
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
     void step_ladder(int l);
     void step() { for (int l = 0; l < ladders_; ++l) step_ladder(l); }
+    // Forgets the splats and statistics so far but keeps the chains: a burn-in.
+    void clear_estimates();
     int64_t ladder_steps(int l) const { return ladder_steps_[l]; }
 
     // -- results --------------------------------------------------------------------

@@ -180,6 +180,7 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def_prop_ro("steps_per_level", [](PyMlt& t) { return t.mlt->population().steps_per_level(); })
         .def_prop_ro("generation_budget", [](PyMlt& t) { return t.mlt->generation_budget(); })
         .def_prop_ro("in_bootstrap", [](PyMlt& t) { return t.mlt->in_bootstrap(); })
+        .def_prop_ro("done", [](PyMlt& t) { return t.mlt->done(); })
         .def("stats", [](PyMlt& t) {
             nb::dict d = population_stats(t.mlt->population());
             const WavefrontStats& s = t.wf().stats();
@@ -219,6 +220,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              },
              nb::arg("x"), nb::arg("b"))
         .def("run", [](PyToy& t, int64_t generations) { t.toy->run(generations); }, NoGil())
+        .def("clear_estimates", [](PyToy& t) { t.toy->population().clear_estimates(); },
+             "Drops the film and statistics so far, keeping the chains (a burn-in).")
         .def_prop_ro("film_combined", [](PyToy& t) { return combined_view(t.toy->population()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_levels", [](PyToy& t) { return levels_view(t.toy->population()); },

@@ -7,6 +7,7 @@
 // alternate between the even pairs (0,1), (2,3), ... and the odd pairs (1,2), (3,4), ...,
 // so that within a sweep the pairs are disjoint and each decision sees the states as they are.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <utility>
@@ -51,6 +52,10 @@ class ReplicaExchange {
     }
 
     const std::vector<uint64_t>& attempts() const { return attempts_; }
+    void clear_counts() {
+        std::fill(attempts_.begin(), attempts_.end(), 0);
+        std::fill(accepts_.begin(), accepts_.end(), 0);
+    }
     const std::vector<uint64_t>& accepts() const { return accepts_; }
 
   private:

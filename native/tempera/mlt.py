@@ -119,9 +119,12 @@ def progress(workers) -> float:
     fractions = []
     for w in workers:
         budget = w.generation_budget
-        if budget <= 0:
+        if w.done:
+            fractions.append(1.0)
+        elif budget <= 0:
             return 0.0
-        fractions.append(0.0 if w.in_bootstrap else w.stats()["generations"] / budget)
+        else:
+            fractions.append(0.0 if w.in_bootstrap else min(1.0, w.stats()["generations"] / budget))
     return float(min(fractions)) if fractions else 0.0
 
 

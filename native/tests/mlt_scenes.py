@@ -9,12 +9,23 @@ from tempera import Lobe, Material
 
 def shell(emission=1.0, albedo=0.5, max_bounces=3, size=16, rings=12, segments=24):
     """The camera inside an inward-facing emissive diffuse sphere: every pixel's radiance
-    is emission * sum_{k=0}^{B+1} albedo^k (Cycles' bounce count)."""
+    is emission * sum_{k=0}^{B+1} albedo^k (Cycles' bounce count). Flat normals: smooth
+    shading normals on a coarse polyhedron do not conserve energy, and the identity fails."""
     pos, tri, nrm = A.uv_sphere(1.0, inward=True, rings=rings, segments=segments)
+    nrm = flat_normals(pos, tri, nrm)
     m = Material("shell", [Lobe("diffuse", (albedo,) * 3)], emission=(emission,) * 3)
     data = A.scene([("shell", (pos, tri, nrm), 0)], [m], A.camera((0, 0, 0), (1, 0, 0), size=size),
                    max_bounces=max_bounces)
     return data, emission * sum(albedo ** k for k in range(max_bounces + 2))
+
+
+def flat_normals(pos, tri, smooth):
+    """Per-face geometric normals, turned to the side the smooth normals face."""
+    p = pos[tri].astype(np.float64)
+    ng = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    ng /= np.linalg.norm(ng, axis=1, keepdims=True)
+    ng *= np.sign((ng * smooth.mean(axis=1)).sum(axis=1))[:, None]
+    return np.repeat(ng[:, None, :], 3, axis=1).astype(np.float32)
 
 
 def lit_plane(watts=100.0, size=16, light_height=1.0, albedo=0.8):
