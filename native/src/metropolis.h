@@ -93,7 +93,12 @@ class ChainPopulation {
     int level_of(int c) const { return chains_[c].level; }
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
     void step_ladder(int l);
-    void step() { for (int l = 0; l < ladders_; ++l) step_ladder(l); }
+    void step() {
+        for (int l = 0; l < ladders_; ++l) {
+            if (l + kPrefetchLadders < ladders_) prefetch_ladder(l + kPrefetchLadders);
+            step_ladder(l);
+        }
+    }
     // Forgets the splats and statistics so far but keeps the chains: a burn-in.
     void clear_estimates();
     int64_t ladder_steps(int l) const { return ladder_steps_[l]; }
@@ -126,6 +131,14 @@ class ChainPopulation {
         int len = 0;
     };
     static constexpr int kBatch = 32;  // steps per batch mean
+    static constexpr int kPrefetchLadders = 4;
+    void prefetch_ladder(int l) const {
+        for (int k = 0; k < K_; ++k) {
+            const Chain& ch = chains_[at_level_[size_t(l) * K_ + k]];
+            film_.prefetch(ch.current.pixel);
+            film_.prefetch(ch.proposal.pixel);
+        }
+    }
     void set_levels(double b);
     void splat(int level, const PathValue& v, double weight);
     void step_chain(int c);

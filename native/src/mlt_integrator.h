@@ -50,8 +50,9 @@ class MltIntegrator final : public PathSource {
 
   private:
     enum class Phase { Bootstrap, Chains, Done };
+    static constexpr int kTile = 8;     // film tile, in pixels, for ordering camera rays
     template <typename Uniform>
-    CameraSample camera_sample(Uniform&& u) const;
+    CameraSample camera_sample(Uniform&& u, int& x, int& y) const;
     int begin_generation();
     bool stopping() const { return stopping_.load(std::memory_order_relaxed); }
 
@@ -64,6 +65,8 @@ class MltIntegrator final : public PathSource {
     std::vector<int64_t> slot_sample_;  // bootstrap: the sample each slot traces
     std::vector<uint64_t> slot_key_;
     std::vector<uint8_t> ready_;        // chains: the slot has not started this generation
+    std::vector<CameraSample> camera_;  // chains: this generation's camera samples
+    std::vector<int32_t> order_, tile_, tile_start_;  // chains: start order by film tile
     std::atomic<bool> stopping_{false};
     Wavefront wavefront_;
 };

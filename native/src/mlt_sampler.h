@@ -135,9 +135,11 @@ class PrimarySamplePool {
     // Hints that chain c will soon read coordinates from `dim` on (a bounce's block).
     void prefetch(int c, int dim) const {
         if (dim >= max_dims_) return;
-        const Coordinate* x = coords_.data() + size_t(c) * max_dims_ + dim;
+        // A bounce reads 7 coordinates, 112 bytes: up to three cache lines.
+        const char* x = reinterpret_cast<const char*>(coords_.data() + size_t(c) * max_dims_ + dim);
         __builtin_prefetch(x, 1);
-        __builtin_prefetch(reinterpret_cast<const char*>(x) + 64, 1);
+        __builtin_prefetch(x + 64, 1);
+        __builtin_prefetch(x + 111, 1);
         __builtin_prefetch(&state_[c], 1);
     }
 

@@ -23,6 +23,8 @@ class SplatFilm {
         add_to(&per_level_[3 * (size_t(level) * width_ * height_ + size_t(pixel))], value, weight);
     }
 
+    // Splats land on random pixels: a step fetches the next chains' pixels ahead of time.
+    void prefetch(int pixel) const { __builtin_prefetch(&combined_[3 * size_t(pixel)], 1); }
     int width() const { return width_; }
     int height() const { return height_; }
     int levels() const { return levels_; }

@@ -49,6 +49,14 @@ int Wavefront::start() {
     return num_rays_;
 }
 
+int Wavefront::start(const int32_t* order) {
+    num_rays_ = 0;
+    num_shadow_ = 0;
+    finished_.clear();
+    for (int i = 0; i < capacity_; ++i) begin_path(order[i]);
+    return num_rays_;
+}
+
 void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     PathState& ps = paths_[slot];
     SurfaceHit hit;

@@ -56,6 +56,9 @@ class Wavefront {
     Wavefront(const Scene& scene, int capacity, PathSource& source);
 
     int start();
+    // Starts slots in the given order (a permutation of all slots), so that the first batch
+    // of camera rays can be made coherent.
+    int start(const int32_t* order);
     int intersect_done(const int32_t* prim, int n);
     int occlusion_done(const int32_t* occluded, int m);
 

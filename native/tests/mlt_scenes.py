@@ -99,3 +99,14 @@ def cornell_box(size=64, max_bounces=8):
     ]
     cam = A.camera((0.5, -1.1, 0.5), (0.5, 1.0, 0.5), size=size, fov_half_tan=0.46)
     return A.scene(parts, [white, red, green, light], cam, max_bounces=max_bounces)
+
+
+def sphere_on_floor(size=64, rings=160, segments=320):
+    """A finely tessellated sphere (about 100k triangles) on a floor under a point light:
+    a large-mesh scene where ray coherence matters to embree."""
+    sphere = A.uv_sphere(0.5, center=(0, 0, 0.5), rings=rings, segments=segments)
+    floor = A.quad((-3, -3, 0), (6, 0, 0), (0, 6, 0))
+    cam = A.camera((0.0, -2.5, 1.2), (0, 0, 0.4), size=size, fov_half_tan=0.5)
+    return A.scene([("sphere", sphere, 0), ("floor", floor, 1)], [A.diffuse(0.7), A.diffuse(0.5)],
+                   cam, lights=[A.point_light((1.0, -1.0, 2.5), 200.0)], world=(0.05, 0.05, 0.05),
+                   max_bounces=4)
