@@ -158,14 +158,17 @@ void ChainPopulation::record_h(int c, double h) {
     s.h_sum += h;
     s.h_sq += h * h;
     SlotBatch& bt = batch_[size_t(c / K_) * K_ + k];  // the (ladder, level) time series
-    bt.sum += h;
-    if (++bt.len == kBatch) {
-        double m = bt.sum / kBatch;
-        s.batch_sum += m;
-        s.batch_sq += m * m;
-        ++s.batches;
-        bt.sum = 0;
-        bt.len = 0;
+    ++bt.steps;
+    for (int j = 0; j < kBatchScales; ++j) {
+        bt.sum[j] += h;
+        int B = batch_length(j);
+        if (bt.steps % B == 0) {
+            double m = bt.sum[j] / B;
+            s.batch_sum[j] += m;
+            s.batch_sq[j] += m * m;
+            ++s.batches[j];
+            bt.sum[j] = 0;
+        }
     }
 }
 
@@ -231,14 +234,18 @@ void ChainPopulation::clear_estimates() {
 double ChainPopulation::effective_samples(int level) const {
     const LevelStats& s = stats_[level];
     double n = double(s.proposals);
-    if (s.batches < 2 || n < 2) return n;
+    int scale = -1;
+    for (int j = 0; j < kBatchScales; ++j)
+        if (s.batches[j] >= 2 * uint64_t(ladders_) && s.batches[j] >= 2) scale = j;
+    if (scale < 0) return std::nan("");
     double mean = s.h_sum / n;
     double var = s.h_sq / n - mean * mean;
-    double bm = s.batch_sum / double(s.batches);
-    double bvar = (s.batch_sq / double(s.batches) - bm * bm) * double(s.batches) / double(s.batches - 1);
     if (!(var > 1e-12 * mean * mean)) return n;  // a constant (up to rounding): all count
+    double nb = double(s.batches[scale]);
+    double bm = s.batch_sum[scale] / nb;
+    double bvar = (s.batch_sq[scale] / nb - bm * bm) * nb / (nb - 1.0);
     // Integrated autocorrelation time from batch means: tau = B var(batch mean) / var(h).
-    double tau = std::max(1.0, kBatch * std::max(bvar, 0.0) / var);
+    double tau = std::max(1.0, batch_length(scale) * std::max(bvar, 0.0) / var);
     return n / tau;
 }
 

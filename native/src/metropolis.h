@@ -58,12 +58,17 @@ struct PathValue {
 };
 PathValue make_path_value(const Vec3& radiance, int pixel);
 
+// Batch lengths for the autocorrelation time: 4, 16, 64, 256, 1024 steps.
+constexpr int kBatchScales = 5;
+inline int batch_length(int scale) { return 4 << (2 * scale); }
+
 struct LevelStats {
     uint64_t proposals = 0, accepted = 0, large_steps = 0, rejected = 0;
     double acceptance_sum = 0;        // sum of acceptance probabilities
     // Batch means of h = the expected-value splatted I, for the autocorrelation time.
-    double h_sum = 0, h_sq = 0, batch_sum = 0, batch_sq = 0;
-    uint64_t batches = 0;
+    double h_sum = 0, h_sq = 0;
+    double batch_sum[kBatchScales] = {}, batch_sq[kBatchScales] = {};
+    uint64_t batches[kBatchScales] = {};
 };
 
 class ChainPopulation {
@@ -118,7 +123,9 @@ class ChainPopulation {
     const LevelMixture& mixture() const { return mixture_; }
     const std::string& message() const { return message_; }
     void set_message(const std::string& m) { message_ = m; }
-    // Effective samples per level: steps / integrated autocorrelation time (batch means).
+    // Effective samples per level: steps / integrated autocorrelation time of h, from
+    // batch means at the longest batch length with at least two batches per chain (shorter
+    // batches underestimate long correlations). NaN before the run is long enough (8 steps).
     double effective_samples(int level) const;
 
   private:
@@ -127,10 +134,9 @@ class ChainPopulation {
         int level = 0;                 // where exchanges have put it in its ladder
     };
     struct SlotBatch {                 // per (ladder, level): does not move with a swap
-        double sum = 0;
-        int len = 0;
+        double sum[kBatchScales] = {};
+        int64_t steps = 0;
     };
-    static constexpr int kBatch = 32;  // steps per batch mean
     static constexpr int kPrefetchLadders = 4;
     void prefetch_ladder(int l) const {
         for (int k = 0; k < K_; ++k) {

@@ -134,7 +134,7 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
 
     nb::class_<PyMlt>(m, "MltIntegrator")
         .def("__init__",
-             [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t spp,
+             [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t proposals,
                 In<double> eps, double large_step_prob, double s1, double s2, int exchange_interval,
                 const std::string& combine, bool level_images, int chains, int64_t bootstrap) {
                  if (num_workers <= 0 || worker < 0 || worker >= num_workers)
@@ -142,11 +142,9 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                  const Scene& sc = get_scene(scene);
                  MltConfig c = make_config(seed, worker, eps, large_step_prob, s1, s2, exchange_interval,
                                            combine, level_images, chains, bootstrap);
-                 int64_t pixels = int64_t(sc.camera.width) * sc.camera.height;
-                 new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers,
-                                                                          spp > 0 ? spp * pixels : 0)};
+                 new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers, proposals)};
              },
-             nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("spp"),
+             nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("proposals"),
              nb::arg("eps"), nb::arg("large_step_prob") = 0.3, nb::arg("s1") = 1.0 / 1024,
              nb::arg("s2") = 1.0 / 64, nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis",
              nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0)

@@ -13,6 +13,7 @@ Defaults (issue 5 tunes them from measurements):
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.
+- the bootstrap: a tenth of the path budget (at least 10 x chains), see budget().
 """
 from __future__ import annotations
 
@@ -77,14 +78,37 @@ def ladder(settings) -> np.ndarray:
     return eps_ladder(settings.levels, settings.eps_ratio, settings.eps)
 
 
-def make_workers(core_scene, settings, num_workers: int) -> list:
+# The bootstrap's error in b is a global brightness error that no number of mutations
+# removes, so by default it gets a tenth of the path budget (and at least 10 x chains paths;
+# with a time budget, at least BOOTSTRAP_FOR_TIME). Bootstrap paths count towards spp, so
+# PT and MLT at the same spp trace about as many paths.
+BOOTSTRAP_SHARE = 0.1
+BOOTSTRAP_FOR_TIME = 65536
+
+
+def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
+    """(bootstrap samples per worker, mutation proposals over all workers; 0: unlimited)."""
+    floor = 10 * settings.chains
+    total = (settings.spp or 0) * pixels
+    if settings.bootstrap:
+        n_boot = max(settings.bootstrap, floor)
+    elif total:
+        n_boot = max(floor, int(np.ceil(BOOTSTRAP_SHARE * total / num_workers)))
+    else:
+        n_boot = max(floor, BOOTSTRAP_FOR_TIME)
+    proposals = max(total - n_boot * num_workers, num_workers * settings.chains) if total else 0
+    return n_boot, proposals
+
+
+def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
     eps = ladder(settings)
+    n_boot, proposals = budget(settings, pixels, num_workers)
     return [_core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
-                                spp=settings.spp or 0, eps=eps,
+                                proposals=proposals, eps=eps,
                                 large_step_prob=settings.large_step_prob, s1=settings.s1,
                                 s2=settings.s2, exchange_interval=settings.exchange_interval,
                                 combine=settings.combine, level_images=settings.level_images,
-                                chains=settings.chains, bootstrap=settings.bootstrap)
+                                chains=settings.chains, bootstrap=n_boot)
             for w in range(num_workers)]
 
 
@@ -171,7 +195,9 @@ def stats(workers, elapsed: float) -> dict:
         "large_steps": per_level("large_steps"),
         "swap_attempts": attempts,
         "swap_acceptance": [a / t if t else 0.0 for a, t in zip(accepts, attempts)],
-        "effective_samples": per_level("effective_samples"),
+        # None: the run was too short to measure the chains' autocorrelation.
+        "effective_samples": [None if not np.isfinite(e) else float(e)
+                              for e in per_level("effective_samples")],
         "rejected_proposals": total("rejected_proposals"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),

@@ -32,7 +32,7 @@ class RenderSettings:
     max_bounces: int | None = None  # None: the scene's (Cycles' max_bounces meaning)
     batch: int = 4096               # paths in flight per worker
     # Metropolis (pssmlt, remlt); see tempera/mlt.py for the defaults' reasons.
-    # For them, spp counts proposals (path evaluations) per pixel, over all levels.
+    # For them, spp counts paths per pixel: the bootstrap's and the proposals' of all levels.
     levels: int = 4                 # remlt: K, the ladder's levels
     eps_ratio: float = 4.0          # remlt: eps_k = b * eps_ratio^(k-1), k >= 1
     eps: tuple | None = None        # remlt: explicit eps_1..eps_{K-1} as multiples of b
@@ -42,7 +42,8 @@ class RenderSettings:
     s2: float = 1.0 / 64.0
     combine: str = "mis"            # 'mis' (balance heuristic over levels) | 'level0'
     chains: int = 4096              # chains per worker, all levels together
-    bootstrap: int = 0              # bootstrap samples per worker; at least 10 x chains
+    bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
+                                    # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
 
     def validate(self) -> None:
@@ -88,7 +89,8 @@ class Renderer:
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
-            self.workers = mlt.make_workers(self.scene.core, settings, n)
+            self.workers = mlt.make_workers(self.scene.core, settings, n,
+                                            self.scene.width * self.scene.height)
         else:
             self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
                                              num_workers=n, spp=spp, capacity=settings.batch)

@@ -194,8 +194,7 @@ def test_stats_report_the_metropolis_rates(plane):
     assert s["b"] > 0 and 0 < s["b_stderr"] < s["b"]
     assert s["bootstrap_samples"] >= 10 * s["chains"]
     assert s["ladders"] == 2 * (300 // K) and s["chains"] == 2 * K * (300 // K)
-    assert all(0 < e <= n + 1e-9 for e, n in zip(s["effective_samples"],
-                                                 [s["mutations"] / K] * K))
+    assert all(0 < e <= s["mutations"] / K + 1e-9 for e in s["effective_samples"])
     assert s["eps_over_b"] == pytest.approx([0.0, 1.0, 4.0])
     assert s["rejected_proposals"] == 0
     assert r.progress() == 1.0
