@@ -5,7 +5,9 @@
 // level j, the balance-heuristic estimate of an integral of f is
 //     F = sum_k sum_i f(x_i) / sum_j n_j p_j(x_i),
 // and each level on its own gives sum_i f(x_i) c_k / (n_k (I(x_i) + eps_k)).
-// The mixture density is linear in I, so it costs one multiply-add per splat.
+// The mixture density is linear in I, so it costs one multiply-add per splat. So is its
+// derivative with respect to b (eps_j held fixed), which lets an image be corrected to a
+// better estimate of b after the fact (see SplatFilm).
 #pragma once
 #include <cstddef>
 #include <vector>
@@ -24,11 +26,13 @@ class LevelMixture {
         b_ = b;
         eps_.assign(eps.begin(), eps.end());
         c_.resize(eps.size());
-        slope_ = offset_ = 0;
+        slope_ = offset_ = db_slope_ = db_offset_ = 0;
         for (size_t j = 0; j < eps.size(); ++j) {
             c_[j] = b + eps[j];
             slope_ += n[j] / c_[j];
             offset_ += n[j] * (eps[j] / c_[j]);  // eps/c first: stays <= 1 for eps = 1e30 b
+            db_slope_ += n[j] / c_[j] / c_[j];
+            db_offset_ += n[j] * (eps[j] / c_[j]) / c_[j];
         }
     }
     int levels() const { return int(eps_.size()); }
@@ -38,6 +42,8 @@ class LevelMixture {
     double density(int j, double I) const { return (I + eps_[j]) / c_[j]; }
     // sum_j n_j p_j(I)
     double mixture_density(double I) const { return I * slope_ + offset_; }
+    // -d/db of mixture_density: sum_j n_j (I + eps_j) / c_j^2.
+    double mixture_density_db(double I) const { return I * db_slope_ + db_offset_; }
     // Level k's own estimator weight c_k / (I + eps_k); 0 where that level cannot sample.
     double level_weight(int k, double I) const {
         double f = I + eps_[k];
@@ -47,7 +53,7 @@ class LevelMixture {
   private:
     double b_ = 0;
     std::vector<double> eps_, c_;
-    double slope_ = 0, offset_ = 0;
+    double slope_ = 0, offset_ = 0, db_slope_ = 0, db_offset_ = 0;
 };
 
 }  // namespace tempera

@@ -89,6 +89,9 @@ bool ChainPopulation::finish_bootstrap(int64_t recorded) {
         sum_sq += v.I * v.I;
     }
     double b = recorded > 0 ? sum / double(recorded) : 0.0;
+    b_sum_ = sum;
+    b_sq_ = sum_sq;
+    b_samples_ = uint64_t(recorded);
     if (recorded > 1) {
         double var = std::max(sum_sq / double(recorded) - b * b, 0.0);
         b_stderr_ = std::sqrt(var / double(recorded - 1));
@@ -133,6 +136,9 @@ bool ChainPopulation::finish_bootstrap(int64_t recorded) {
 void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& value, double b) {
     if (!value.valid() || !(b > 0.0)) throw std::invalid_argument("the start point needs I >= 0 and b > 0");
     set_levels(b);
+    b_sum_ = b;  // as if from one sample: the toy's b is given, not estimated
+    b_sq_ = b * b;
+    b_samples_ = 1;
     for (int c = 0; c < num_chains(); ++c) {
         samples_.reset(c, chain_key(c) ^ kTagBootstrap, chain_key(c));
         for (int d = 0; d < dims; ++d) samples_.set_initial(c, d, x[d]);
@@ -144,10 +150,13 @@ void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& 
 
 void ChainPopulation::splat(int level, const PathValue& v, double weight) {
     if (!(weight > 0.0) || !(v.I > 0.0)) return;  // nothing to add, or a guarded value
-    if (config_.combine == Combine::Mis)
-        film_.add(v.pixel, v.radiance, weight / mixture_.mixture_density(v.I));
-    else if (level == 0)
-        film_.add(v.pixel, v.radiance, weight * mixture_.level_weight(0, v.I));
+    if (config_.combine == Combine::Mis) {
+        double d = mixture_.mixture_density(v.I);
+        film_.add(v.pixel, v.radiance, weight / d, weight * mixture_.mixture_density_db(v.I) / (d * d));
+    } else if (level == 0) {
+        double f = v.I + mixture_.eps(0);  // weight c_0 / f, c_0 = b + eps_0
+        film_.add(v.pixel, v.radiance, weight * mixture_.level_weight(0, v.I), weight / f);
+    }
     if (film_.keeps_levels())
         film_.add_level(level, v.pixel, v.radiance, weight * mixture_.level_weight(level, v.I));
 }
@@ -186,7 +195,15 @@ void ChainPopulation::step_chain(int c) {
         a = fx > 0.0 ? std::min(1.0, fy / fx) : 1.0;
     }
     ++s.proposals;
-    if (samples_.large_step(c)) ++s.large_steps;
+    if (samples_.large_step(c)) {
+        // A large step proposes a uniform point: one more sample for estimating b.
+        ++s.large_steps;
+        ++b_samples_;
+        if (y.valid()) {
+            b_sum_ += y.I;
+            b_sq_ += y.I * y.I;
+        }
+    }
     s.acceptance_sum += a;
     // Expected-value splatting: the proposal with weight a, the current state with 1 - a.
     splat(k, y, a);

@@ -114,7 +114,12 @@ class ChainPopulation {
     int64_t generations() const { return total_steps_ / ladders_; }
     // Steps recorded at each level: the normalisation of the film's sums.
     double steps_per_level() const { return double(total_steps_); }
-    double b() const { return mixture_.b(); }
+    double b() const { return mixture_.b(); }  // the bootstrap's, which the films use
+    // Every uniform sample of I so far (the bootstrap's and the large-step proposals'):
+    // their count, sum and sum of squares, for a better b.
+    uint64_t b_samples() const { return b_samples_; }
+    double b_sum() const { return b_sum_; }
+    double b_sum_sq() const { return b_sq_; }
     double b_stderr() const { return b_stderr_; }
     int64_t bootstrap_used() const { return boot_used_; }
     uint64_t bootstrap_rejected() const { return boot_rejected_; }
@@ -162,6 +167,8 @@ class ChainPopulation {
     int64_t boot_used_ = 0;
     uint64_t boot_rejected_ = 0;
     double b_stderr_ = 0;
+    double b_sum_ = 0, b_sq_ = 0;
+    uint64_t b_samples_ = 0;
     LevelMixture mixture_;
     ReplicaExchange exchange_;
     SplatFilm film_;

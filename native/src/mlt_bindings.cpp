@@ -59,10 +59,11 @@ nb::ndarray<nb::numpy, float> rows3(float* p, int n) {
 }
 
 // Views of the population's film sums, shaped like images.
-nb::ndarray<nb::numpy, const double> combined_view(const ChainPopulation& p) {
+nb::ndarray<nb::numpy, const double> combined_view(const ChainPopulation& p, bool db = false) {
     const SplatFilm& f = p.film();
     size_t shape[3] = {size_t(f.height()), size_t(f.width()), 3};
-    return nb::ndarray<nb::numpy, const double>(f.combined().data(), 3, shape, nb::handle());
+    const double* data = db ? f.combined_db().data() : f.combined().data();
+    return nb::ndarray<nb::numpy, const double>(data, 3, shape, nb::handle());
 }
 // (levels, H, W, 3); (0, H, W, 3) when the film keeps no per-level sums.
 nb::ndarray<nb::numpy, const double> levels_view(const ChainPopulation& p) {
@@ -101,6 +102,9 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["b"] = p.b();
     d["b_stderr"] = p.b_stderr();
     d["bootstrap_samples"] = p.bootstrap_used();
+    d["b_samples"] = p.b_samples();
+    d["b_sum"] = p.b_sum();
+    d["b_sum_sq"] = p.b_sum_sq();
     d["bootstrap_rejected"] = p.bootstrap_rejected();
     d["eps"] = eps;
     d["proposals"] = proposals;
@@ -173,6 +177,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_combined", [](PyMlt& t) { return combined_view(t.mlt->population()); },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("film_combined_db", [](PyMlt& t) { return combined_view(t.mlt->population(), true); },
+                     nb::rv_policy::reference_internal)
         .def_prop_ro("film_levels", [](PyMlt& t) { return levels_view(t.mlt->population()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("steps_per_level", [](PyMlt& t) { return t.mlt->population().steps_per_level(); })
@@ -221,6 +227,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def("clear_estimates", [](PyToy& t) { t.toy->population().clear_estimates(); },
              "Drops the film and statistics so far, keeping the chains (a burn-in).")
         .def_prop_ro("film_combined", [](PyToy& t) { return combined_view(t.toy->population()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_combined_db", [](PyToy& t) { return combined_view(t.toy->population(), true); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_levels", [](PyToy& t) { return levels_view(t.toy->population()); },
                      nb::rv_policy::reference_internal)

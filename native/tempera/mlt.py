@@ -6,6 +6,11 @@ bootstrap (its own b) and its own chains. Its film holds sums whose normalisatio
 pixels / steps-per-level, so the merged image is pixels * sum(films) / sum(steps): the
 workers' estimates averaged with their step counts as weights.
 
+b, the integral of I, normalises every level, and its error is a global brightness error.
+The films carry their derivative with respect to b, and every large-step proposal is one
+more uniform sample of I, so images are corrected to b pooled from all workers' bootstrap
+and large-step samples (src/splat_film.h): that error keeps shrinking as the render runs.
+
 Defaults (issue 5 tunes them from measurements):
 - levels = 4 with a geometric ladder eps_k = b * eps_ratio^(k-1), eps_ratio = 4: eps = b*(0, 1, 4, 16).
   Level 1 puts half its mass on the uniform part, level 3 about 94%: the top level
@@ -112,12 +117,30 @@ def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
             for w in range(num_workers)]
 
 
-def combined_image(workers, width: int, height: int) -> tuple[np.ndarray, float]:
-    """The merged estimate (H, W, 3) float64, and the steps per level behind it."""
+def pooled_b(per_stats) -> tuple[float, float, int]:
+    """b and its standard error from every worker's uniform samples of I (the bootstrap's
+    and the large-step proposals'), and how many there are."""
+    n = sum(int(p["b_samples"]) for p in per_stats)
+    if n == 0:
+        return 0.0, 0.0, 0
+    s = sum(p["b_sum"] for p in per_stats)
+    sq = sum(p["b_sum_sq"] for p in per_stats)
+    b = s / n
+    var = max(sq / n - b * b, 0.0)
+    return b, (float(np.sqrt(var / (n - 1))) if n > 1 else 0.0), n
+
+
+def combined_image(workers, width: int, height: int, refine_b: bool = True) -> tuple[np.ndarray, float]:
+    """The merged estimate (H, W, 3) float64, and the steps per level behind it.
+    refine_b: correct each worker's film from its bootstrap b to the pooled b."""
+    per = [w.stats() for w in workers]
+    b_star = pooled_b(per)[0]
     total = np.zeros((height, width, 3))
     steps = 0.0
-    for w in workers:
+    for w, p in zip(workers, per):
         total += w.film_combined
+        if refine_b and p["b"] > 0:
+            total += (b_star - p["b"]) * np.asarray(w.film_combined_db)
         steps += w.steps_per_level
     if steps <= 0:
         return total, 0.0
@@ -128,11 +151,16 @@ def level_images(workers, width: int, height: int) -> np.ndarray | None:
     """Each level's own estimate, (K, H, W, 3) float64; None unless level_images was set."""
     total = None
     steps = 0.0
-    for w in workers:
-        levels = w.film_levels
+    per = [w.stats() for w in workers]
+    b_star = pooled_b(per)[0]
+    for w, p in zip(workers, per):
+        levels = np.array(w.film_levels)
         if levels.shape[0] == 0:
             return None
-        total = np.array(levels) if total is None else total + levels
+        if p["b"] > 0:  # each level's estimate is linear in c_k = b + eps_k: exact
+            eps = np.asarray(p["eps"], np.float64)
+            levels *= ((b_star + eps) / (p["b"] + eps))[:, None, None, None]
+        total = levels if total is None else total + levels
         steps += w.steps_per_level
     if total is None:
         return None
@@ -171,13 +199,14 @@ def stats(workers, elapsed: float) -> dict:
     acceptance = [sum(p["acceptance"][k] * p["proposals"][k] for p in per) / max(proposals[k], 1)
                   for k in range(K)]
     attempts, accepts = per_pair("swap_attempts"), per_pair("swap_accepts")
-    # b: the workers' bootstrap means pooled by sample count; its standard error likewise.
+    # b as the images use it: pooled over all uniform samples; and the bootstraps' alone.
+    b, b_stderr, b_samples = pooled_b(per)
     n_boot = np.array([p["bootstrap_samples"] for p in per], np.float64)
     bs = np.array([p["b"] for p in per])
     se = np.array([p["b_stderr"] for p in per])
     pooled_n = n_boot.sum()
-    b = float((bs * n_boot).sum() / pooled_n) if pooled_n else 0.0
-    b_stderr = float(np.sqrt(((se * n_boot) ** 2).sum()) / pooled_n) if pooled_n else 0.0
+    b_boot = float((bs * n_boot).sum() / pooled_n) if pooled_n else 0.0
+    b_boot_err = float(np.sqrt(((se * n_boot) ** 2).sum()) / pooled_n) if pooled_n else 0.0
     mutations = total("mutations")
     messages = sorted({p["message"] for p in per if p["message"]})
     return {
@@ -188,6 +217,9 @@ def stats(workers, elapsed: float) -> dict:
         "eps_over_b": [float(e) / p0 if (p0 := per[0]["b"]) else 0.0 for e in per[0]["eps"]],
         "b": b,
         "b_stderr": b_stderr,
+        "b_samples": b_samples,
+        "b_bootstrap": b_boot,
+        "b_bootstrap_stderr": b_boot_err,
         "bootstrap_samples": int(pooled_n),
         "mutations": mutations,
         "mutations_per_second": mutations / elapsed,

@@ -205,7 +205,7 @@ def test_level_images_and_level0_combination(plane):
     img, _, r = render(plane, combine="level0", **settings)
     levels = r.level_images()
     assert levels.shape == (3, 16, 16, 3)
-    assert np.array_equal(img.astype(np.float32), levels[0])
+    np.testing.assert_allclose(levels[0], img, rtol=1e-6)  # two roundings of one estimate
     mis, _, r2 = render(plane, combine="mis", **settings)
     levels2 = r2.level_images()
     assert np.array_equal(levels, levels2)  # combining changes only the combined film
@@ -251,3 +251,31 @@ def test_explicit_eps_ladder_may_include_level_zero(plane):
     a, _, _ = render(plane, algorithm="remlt", levels=3, eps=(0.0, 2.0, 8.0), seed=3)
     b, _, _ = render(plane, algorithm="remlt", levels=3, eps=(2.0, 8.0), seed=3)
     assert np.array_equal(a, b)
+
+
+# -- refining b with the large steps -----------------------------------------------------
+
+def test_pssmlt_image_mean_is_the_refined_b(plane):
+    # Level 0's estimate is linear in b, and on a grey scene each path's luminance is its
+    # value: the image mean is b exactly, now b pooled from the bootstrap and large steps.
+    img, s, _ = render(plane, algorithm="pssmlt", seed=4, threads=2)
+    assert s["b_samples"] > s["bootstrap_samples"]  # the large steps added samples
+    assert img.mean() == pytest.approx(s["b"], rel=1e-9)
+    assert s["b_stderr"] < s["b_bootstrap_stderr"]
+
+
+def test_refining_b_shrinks_the_brightness_error(plane):
+    from tempera import mlt
+    means = {True: [], False: []}
+    for seed in SEEDS:
+        r = Renderer(plane, RenderSettings(algorithm="pssmlt", spp=128, threads=1, seed=seed, chains=256))
+        r.run()
+        for refine in (True, False):
+            means[refine].append(mlt.combined_image(r.workers, 16, 16, refine_b=refine)[0].mean())
+    assert np.std(means[True]) < 0.7 * np.std(means[False])
+
+
+def test_level_images_follow_the_refined_b(plane):
+    img, s, r = render(plane, algorithm="remlt", levels=2, combine="level0", level_images=True, seed=6)
+    np.testing.assert_allclose(r.level_images()[0], img, rtol=1e-6)
+    assert img.mean() == pytest.approx(s["b"], rel=1e-6)
