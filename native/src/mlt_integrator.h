@@ -15,6 +15,7 @@
 // The pixel is part of the primary sample: dimensions kDimPixelX/Y choose the film
 // position uniformly over the image, and the filter dimensions use the path tracer's
 // Blackman-Harris PixelFilter, so a small step moves the path across the film smoothly.
+// A generation's camera rays start in film-tile order, for embree's sake (begin_generation).
 #pragma once
 #include <atomic>
 #include <cstdint>

@@ -176,8 +176,8 @@ class PrimarySamplePool {
     }
     // `owed` > 1 small steps, the first drawn from `bits`.
     float perturb(Rng& rng, uint32_t bits, float v, int32_t owed) const {
-        // Owed steps beyond a few dozen are replaced by their sum's Gaussian limit: exact
-        // enough for a coordinate the current state does not use, and O(1) to draw.
+        // More than 16 owed steps are replaced by their sum's Gaussian limit (same variance):
+        // close enough for a coordinate the current state does not use, and O(1) to draw.
         constexpr int32_t kExactSteps = 16;
         if (owed <= kExactSteps) {
             v = kelemen_step(bits, v);
