@@ -171,7 +171,7 @@ void ChainPopulation::record_h(int c, double h) {
     for (int j = 0; j < kBatchScales; ++j) {
         bt.sum[j] += h;
         int B = batch_length(j);
-        if (bt.steps % B == 0) {
+        if ((bt.steps & (B - 1)) == 0) {  // powers of two: a mask, not a division
             double m = bt.sum[j] / B;
             s.batch_sum[j] += m;
             s.batch_sq[j] += m * m;

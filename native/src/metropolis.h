@@ -145,9 +145,11 @@ class ChainPopulation {
     static constexpr int kPrefetchLadders = 4;
     void prefetch_ladder(int l) const {
         for (int k = 0; k < K_; ++k) {
-            const Chain& ch = chains_[at_level_[size_t(l) * K_ + k]];
+            int c = at_level_[size_t(l) * K_ + k];
+            const Chain& ch = chains_[c];
             film_.prefetch(ch.current.pixel);
             film_.prefetch(ch.proposal.pixel);
+            samples_.prefetch_restore(c);
         }
     }
     void set_levels(double b);

@@ -132,6 +132,12 @@ class PrimarySamplePool {
 
     // The chain's own stream: it also draws the acceptance decisions.
     Rng& rng(int c) { return state_[c].rng; }
+    // Hints that chain c will soon restore coordinates [0, touched_end) (a rejection).
+    void prefetch_restore(int c) const {
+        const char* x = reinterpret_cast<const char*>(coords_.data() + size_t(c) * max_dims_);
+        int lines = std::min(state_[c].touched_end * int(sizeof(Coordinate)), 8 * 64) / 64 + 1;
+        for (int i = 0; i < lines; ++i) __builtin_prefetch(x + 64 * i, 1);
+    }
     // Hints that chain c will soon read coordinates from `dim` on (a bounce's block).
     void prefetch(int c, int dim) const {
         if (dim >= max_dims_) return;

@@ -33,7 +33,10 @@ class SplatFilm {
     }
 
     // Splats land on random pixels: a step fetches the next chains' pixels ahead of time.
-    void prefetch(int pixel) const { __builtin_prefetch(&combined_[3 * size_t(pixel)], 1); }
+    void prefetch(int pixel) const {
+        __builtin_prefetch(&combined_[3 * size_t(pixel)], 1);
+        __builtin_prefetch(&combined_db_[3 * size_t(pixel)], 1);
+    }
     int width() const { return width_; }
     int height() const { return height_; }
     int levels() const { return levels_; }
