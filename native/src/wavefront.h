@@ -7,6 +7,7 @@
 //          m = intersect_done(prim)   shading, next-event estimation, continuation rays
 //          occ = embree.occluded(shadow_rays[:m])
 //          n = occlusion_done(occ)    shadow results, finished paths, new paths
+//          if n == 0: n = advance()   the integrator's next generation (Metropolis), or 0
 //
 // Paths draw their random numbers from a PathSource by dimension, in a fixed layout (the
 // pixel, the filter, then a block per bounce), so that a Metropolis sampler's small
