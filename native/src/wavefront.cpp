@@ -49,6 +49,14 @@ int Wavefront::start() {
     return num_rays_;
 }
 
+int Wavefront::start(const int32_t* order) {
+    num_rays_ = 0;
+    num_shadow_ = 0;
+    finished_.clear();
+    for (int i = 0; i < capacity_; ++i) begin_path(order[i]);
+    return num_rays_;
+}
+
 void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     PathState& ps = paths_[slot];
     SurfaceHit hit;
@@ -142,7 +150,12 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
     stats_.rays += uint64_t(count);
     num_rays_ = 0;
     num_shadow_ = 0;
+    constexpr int kLookahead = 8;  // rays ahead whose sampler state is fetched early
     for (int i = 0; i < count; ++i) {
+        if (i + kLookahead < count) {
+            int ahead = ray_slot_[i + kLookahead];
+            source_.prefetch(ahead, kDimsCamera + paths_[ahead].depth * kDimsPerBounce);
+        }
         int slot = ray_slot_[i];
         Vec3 o = load3(&ray_o_[3 * size_t(i)]), d = load3(&ray_d_[3 * size_t(i)]);
         shade(slot, prim[i], o, d);

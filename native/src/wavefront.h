@@ -7,6 +7,7 @@
 //          m = intersect_done(prim)   shading, next-event estimation, continuation rays
 //          occ = embree.occluded(shadow_rays[:m])
 //          n = occlusion_done(occ)    shadow results, finished paths, new paths
+//          if n == 0: n = advance()   the integrator's next generation (Metropolis), or 0
 //
 // Paths draw their random numbers from a PathSource by dimension, in a fixed layout (the
 // pixel, the filter, then a block per bounce), so that a Metropolis sampler's small
@@ -40,6 +41,9 @@ class PathSource {
     // A new path for this slot, or false when the source has none to give now.
     virtual bool start_path(int slot, CameraSample& sample) = 0;
     virtual float sample(int slot, int dim) = 0;
+    // A hint that the slot's path will soon read dimensions from `dim` on, so a source that
+    // keeps per-slot state can fetch it into cache while other paths are being shaded.
+    virtual void prefetch(int slot, int dim) const { (void)slot; (void)dim; }
     // radiance may be non-finite: the source decides how to reject and count it.
     virtual void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) = 0;
 };
@@ -53,6 +57,9 @@ class Wavefront {
     Wavefront(const Scene& scene, int capacity, PathSource& source);
 
     int start();
+    // Starts slots in the given order (a permutation of all slots), so that the first batch
+    // of camera rays can be made coherent.
+    int start(const int32_t* order);
     int intersect_done(const int32_t* prim, int n);
     int occlusion_done(const int32_t* occluded, int m);
 

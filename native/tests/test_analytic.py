@@ -186,5 +186,3 @@ def test_bad_settings_are_refused():
                 dict(spp=4, threads=-2)):
         with pytest.raises(SceneError):
             Renderer(box_scene(), RenderSettings(**bad))
-    with pytest.raises(SceneError, match="not available yet"):
-        Renderer(box_scene(), RenderSettings(spp=4, algorithm="remlt"))

@@ -1,0 +1,138 @@
+#include "mlt_integrator.h"
+
+#include <algorithm>
+
+namespace tempera {
+
+namespace {
+// A path scatters at most max_bounces + 1 times (Cycles' convention, see wavefront.cpp),
+// and each scattering reads one block.
+int max_path_dims(const Scene& scene) {
+    return kDimsCamera + (std::max(scene.max_bounces, 0) + 2) * kDimsPerBounce;
+}
+}  // namespace
+
+MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
+                             int64_t proposals)
+    : scene_(scene),
+      population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene)),
+      slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
+      ready_(population_.num_chains(), 0), camera_(population_.num_chains()),
+      order_(population_.num_chains()), tile_(population_.num_chains()),
+      wavefront_(scene, population_.num_chains(), *this) {
+    if (proposals > 0) {
+        int64_t share = (proposals + num_workers - 1) / num_workers;
+        int64_t chains = population_.num_chains();
+        generation_budget_ = std::max<int64_t>(1, (share + chains - 1) / chains);
+    }
+}
+
+template <typename Uniform>
+CameraSample MltIntegrator::camera_sample(Uniform&& u, int& x, int& y) const {
+    const Camera& cam = scene_.camera;
+    float ux = u(kDimPixelX), uy = u(kDimPixelY);
+    x = std::min(int(ux * float(cam.width)), cam.width - 1);
+    y = std::min(int(uy * float(cam.height)), cam.height - 1);
+    CameraSample cs;
+    cs.pixel = y * cam.width + x;
+    cs.film_x = float(x) + 0.5f + filter_.sample(u(kDimFilterX));
+    cs.film_y = float(y) + 0.5f + filter_.sample(u(kDimFilterY));
+    return cs;
+}
+
+int MltIntegrator::start() {
+    phase_ = Phase::Bootstrap;
+    next_boot_ = 0;
+    return wavefront_.start();
+}
+
+int MltIntegrator::begin_generation() {
+    // Proposals start here rather than in start_path, so that their camera rays can be
+    // traced in film order: chains land on random pixels, and embree traces a batch of
+    // neighbouring camera rays much faster than a scattered one on large meshes (measured:
+    // a sixth less time in all on a 100k-triangle scene).
+    int n = population_.num_chains();
+    const Camera& cam = scene_.camera;
+    int tiles_x = (cam.width + kTile - 1) / kTile, tiles = tiles_x * ((cam.height + kTile - 1) / kTile);
+    tile_start_.assign(size_t(tiles) + 1, 0);
+    for (int c = 0; c < n; ++c) {
+        if (c + 4 < n) population_.prefetch(c + 4, 0);
+        population_.begin_proposal(c);
+        int x, y;
+        camera_[c] = camera_sample([this, c](int dim) { return population_.sample(c, dim); }, x, y);
+        tile_[c] = (y / kTile) * tiles_x + x / kTile;  // kTile is a power of two: shifts
+        ++tile_start_[size_t(tile_[c]) + 1];
+    }
+    for (int t = 0; t < tiles; ++t) tile_start_[t + 1] += tile_start_[t];
+    for (int c = 0; c < n; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
+    std::fill(ready_.begin(), ready_.end(), uint8_t(1));
+    return wavefront_.start(order_.data());
+}
+
+int MltIntegrator::advance() {
+    switch (phase_) {
+        case Phase::Bootstrap:
+            // Every started sample has finished: the batch drained.
+            if (!population_.finish_bootstrap(next_boot_)) {
+                phase_ = Phase::Done;  // b = 0: a black image, and the population says why
+                return 0;
+            }
+            if (stopping()) {
+                population_.set_message("the render stopped before the first mutation: the image is black");
+                phase_ = Phase::Done;
+                return 0;
+            }
+            phase_ = Phase::Chains;
+            return begin_generation();
+        case Phase::Chains:
+            population_.step();
+            if (stopping() || (generation_budget_ > 0 && population_.generations() >= generation_budget_)) {
+                phase_ = Phase::Done;
+                return 0;
+            }
+            return begin_generation();
+        case Phase::Done:
+            break;
+    }
+    return 0;
+}
+
+bool MltIntegrator::start_path(int slot, CameraSample& sample) {
+    if (phase_ == Phase::Bootstrap) {
+        if (stopping() || next_boot_ >= population_.bootstrap_size()) return false;
+        int64_t i = next_boot_++;
+        uint64_t key = population_.bootstrap_key(i);
+        slot_sample_[slot] = i;
+        slot_key_[slot] = key;
+        int x, y;
+        sample = camera_sample([key](int dim) { return keyed_uniform(key, dim); }, x, y);
+        return true;
+    }
+    if (phase_ == Phase::Chains) {
+        if (!ready_[slot]) return false;  // its proposal for this generation is done
+        ready_[slot] = 0;
+        sample = camera_[slot];  // begun by begin_generation
+        return true;
+    }
+    return false;
+}
+
+void MltIntegrator::prefetch(int slot, int dim) const {
+    if (phase_ == Phase::Chains) population_.prefetch(slot, dim);
+}
+
+float MltIntegrator::sample(int slot, int dim) {
+    if (phase_ == Phase::Bootstrap) return keyed_uniform(slot_key_[slot], dim);
+    return population_.sample(slot, dim);
+}
+
+void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3& radiance) {
+    PathValue v = make_path_value(radiance, sample.pixel);
+    if (phase_ == Phase::Bootstrap) {
+        population_.record_bootstrap(slot_sample_[slot], v);
+        return;
+    }
+    population_.record_proposal(slot, v);
+}
+
+}  // namespace tempera
