@@ -206,11 +206,12 @@ ROOM_CEILING = 2.0
 CORNELL_CAMERA = dict(location=(0.0, -3.9, 1.0), look_at=(0.0, 0.0, 1.0), fov_degrees=37.5)
 
 
-def add_cornell_room(scene, left=RED, right=GREEN):
-    """Five walls, normals facing in; the front (y = -1) is open to the camera."""
+def add_cornell_room(scene, left=RED, right=GREEN, floor=None):
+    """Five walls, normals facing in; the front (y = -1) is open to the camera.
+    The floor is white diffuse unless another material is given."""
     white = diffuse_material("White", WHITE)
     walls = {
-        "Floor": ([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], white),
+        "Floor": ([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], floor or white),
         "Ceiling": ([(-1, -1, 2), (-1, 1, 2), (1, 1, 2), (1, -1, 2)], white),
         "BackWall": ([(-1, 1, 0), (1, 1, 0), (1, 1, 2), (-1, 1, 2)], white),
         "LeftWall": ([(-1, -1, 0), (-1, 1, 0), (-1, 1, 2), (-1, -1, 2)],
@@ -419,6 +420,126 @@ def instance_on_points_tree(material):
     return tree
 
 
+# ----------------------------------------------------------------------------
+# The measurement scenes (issue 5). Each stresses one kind of light transport that
+# unidirectional path tracing finds hard. Their references take many more samples
+# than the others: see scenes/README.md for the noise they reach.
+
+
+def build_caustic(scene):
+    """The bright-spot case: a glass ball focuses a small lamp onto a diffuse floor.
+
+    A spot lamp of radius 0.1 m hangs 1.8 m above the floor, pointing down. A smooth
+    glass sphere (radius 0.3 m, IOR 1.5) floats below it, centred 0.7 m above the
+    floor, 1.1 m from the lamp. Its paraxial image of the lamp lies 0.76 m behind
+    its centre, just below the floor; a ball lens focuses its marginal rays much
+    shorter, so the floor lies near the circle of least confusion. The lamp's image
+    is a spot about 15 cm wide, about 30 times brighter than the directly lit floor,
+    inside the sphere's shadow and surrounded by a dimmer halo. The 45-degree cone
+    lights the sphere and a ring of floor around its shadow; about half of the
+    floor's brightness in the image comes through the glass. Path tracing reaches
+    the spot and the halo only through diffuse bounces that refract twice and then
+    hit the small lamp. The world is black: nothing else lights the scene."""
+    # Caustic paths found by unidirectional sampling are noisy: many more samples.
+    configure_cycles(scene, reference_spp=32768)
+    set_world(scene, (0.0, 0.0, 0.0), 0.0)
+    add_camera(scene, location=(0.0, -2.4, 2.0), look_at=(0.0, 0.0, 0.3), fov_degrees=34.0)
+    add_plane(scene, "Floor", 12.0, diffuse_material("White", WHITE))
+    mesh_object(scene, "GlassBall", sphere_bmesh(0.3, 64, 32), glass_material("Glass", 1.5),
+                location=(0.0, 0.0, 0.7), smooth=True)
+    lamp = add_lamp(scene, "SmallSpot", 'SPOT', 60.0, location=(0.0, 0.0, 1.8),
+                    shadow_soft_size=0.1, spot_size=math.radians(45.0), spot_blend=0.2)
+    assert_out_of_view(scene, lamp)
+
+
+def build_indirect_door(scene):
+    """Veach's door: light reaches the camera's room only through a door left ajar.
+
+    A closed box, x in [-1, 1], y in [-1, 2.4], z in [0, 2], is divided at y = 1 by
+    a wall with a doorway (x in [-0.35, 0.35], z below 1.7). The camera's room is in
+    front of the wall (red and green side walls), the lamp's room behind it (all
+    white). The door is hinged at the doorway's right edge and opened 20 degrees
+    into the lamp's room: its free edge stands 22 cm from the door frame, and the
+    gap is only 3.5 cm wide seen straight from the camera's room. The 0.5 m area
+    lamp (250 W) faces away from the door, towards the far wall, so no light passes
+    the gap before it bounces: every surface the camera sees is lit indirectly, two
+    or more bounces from the lamp (a render with max_bounces=0 is black). The camera
+    stands in the front left corner, above the door's height, so that it cannot see
+    over the door into the lamp's room. Next-event estimation from the camera's room
+    is always blocked: a path must find the gap by BSDF sampling."""
+    # Light through a gap is found only by BSDF sampling: many more samples.
+    configure_cycles(scene, reference_spp=10240)
+    set_world(scene, (0.0, 0.0, 0.0), 0.0)
+    add_camera(scene, location=(-0.85, -0.85, 1.75), look_at=(0.1, 1.0, 0.7), fov_degrees=60.0)
+    add_divided_room(scene)
+    add_door_ajar(scene, diffuse_material("Door", (0.6, 0.45, 0.3)), opening_degrees=20.0)
+    add_lamp(scene, "HiddenLamp", 'AREA', 250.0, location=(-0.4, 1.3, 1.0),
+             look_at=(-0.4, 2.4, 1.0), shape='SQUARE', size=0.5)
+
+
+def add_divided_room(scene):
+    """The closed box of build_indirect_door, normals facing in. The dividing wall is a
+    single sheet of three quads around the doorway, facing the camera's room; diffuse
+    shading is the same on both of its sides."""
+    white = diffuse_material("White", WHITE)
+    y0, y1, y2 = -1.0, 1.0, 2.4      # front wall, dividing wall, far wall
+    left, right, top = -0.35, 0.35, 1.7  # the doorway
+    walls = {
+        "Floor": ([(-1, y0, 0), (1, y0, 0), (1, y2, 0), (-1, y2, 0)], white),
+        "Ceiling": ([(-1, y0, 2), (-1, y2, 2), (1, y2, 2), (1, y0, 2)], white),
+        "FrontWall": ([(-1, y0, 0), (-1, y0, 2), (1, y0, 2), (1, y0, 0)], white),
+        "FarWall": ([(-1, y2, 0), (1, y2, 0), (1, y2, 2), (-1, y2, 2)], white),
+        "LeftWall": ([(-1, y0, 0), (-1, y1, 0), (-1, y1, 2), (-1, y0, 2)],
+                     diffuse_material("Left", RED)),
+        "RightWall": ([(1, y0, 0), (1, y0, 2), (1, y1, 2), (1, y1, 0)],
+                      diffuse_material("Right", GREEN)),
+        "LampRoomLeftWall": ([(-1, y1, 0), (-1, y2, 0), (-1, y2, 2), (-1, y1, 2)], white),
+        "LampRoomRightWall": ([(1, y1, 0), (1, y1, 2), (1, y2, 2), (1, y2, 0)], white),
+        "WallLeftOfDoor": ([(-1, y1, 0), (left, y1, 0), (left, y1, 2), (-1, y1, 2)], white),
+        "WallRightOfDoor": ([(right, y1, 0), (1, y1, 0), (1, y1, 2), (right, y1, 2)], white),
+        "WallAboveDoor": ([(left, y1, top), (right, y1, top), (right, y1, 2), (left, y1, 2)],
+                          white),
+    }
+    for name, (corners, material) in walls.items():
+        mesh_object(scene, name, quad_bmesh(corners), material)
+
+
+def add_door_ajar(scene, material, opening_degrees):
+    """A 0.7 x 0.04 x 1.7 m door that fills the doorway when closed, hinged at its
+    right edge (x = 0.35, y = 1) and swung opening_degrees towards +y."""
+    width, thickness, height = 0.7, 0.04, 1.7
+    bm = box_bmesh(width, thickness, height)
+    bmesh.ops.translate(bm, vec=(-width / 2, 0.0, 0.0), verts=bm.verts)  # hinge at x = 0
+    mesh_object(scene, "Door", bm, material, location=(0.35, 1.0, 0.0),
+                rotation_z=-opening_degrees)
+
+
+def build_glossy_interreflection(scene):
+    """Glossy surfaces that reflect each other: three GGX spheres on a GGX floor.
+
+    Three Glossy BSDF spheres (gold, roughness 0.1; silver, 0.2; copper, 0.3) stand
+    close together, 3 to 14 cm apart, on a grey Glossy BSDF floor (roughness 0.2)
+    inside the diffuse Cornell walls, so light goes sphere to sphere and sphere to
+    floor before it reaches the camera. A small area lamp (0.15 m, 15 W) lights them:
+    its highlights show in every glossy surface, and its reflection in the floor
+    lights the ceiling. Every glossy shader sets distribution='GGX'."""
+    # Long glossy chains and reflected highlights on diffuse walls: more samples.
+    configure_cycles(scene, reference_spp=10240)
+    set_world(scene, (0.0, 0.0, 0.0), 0.0)
+    add_camera(scene, **CORNELL_CAMERA)
+    add_cornell_room(scene, floor=glossy_material("GlossyFloor", (0.8, 0.8, 0.8), 0.2))
+    spheres = [
+        # name, colour, roughness, radius, (x, y)
+        ("GoldSphere", (0.9, 0.7, 0.3), 0.1, 0.35, (-0.35, 0.2)),
+        ("SilverSphere", (0.85, 0.85, 0.9), 0.2, 0.35, (0.38, 0.25)),
+        ("CopperSphere", (0.95, 0.55, 0.45), 0.3, 0.25, (0.05, -0.4)),
+    ]
+    for name, color, roughness, radius, (x, y) in spheres:
+        mesh_object(scene, name, sphere_bmesh(radius), glossy_material(name, color, roughness),
+                    location=(x, y, radius), smooth=True)
+    add_ceiling_area_lamp(scene, energy=15.0, size=0.15)
+
+
 SCENES = {
     "cornell_area": build_cornell_area,
     "cornell_emissive": build_cornell_emissive,
@@ -426,6 +547,9 @@ SCENES = {
     "glass": build_glass,
     "lamps": build_lamps,
     "instances": build_instances,
+    "caustic": build_caustic,
+    "indirect_door": build_indirect_door,
+    "glossy_interreflection": build_glossy_interreflection,
 }
 
 

@@ -23,7 +23,8 @@ import OpenImageIO as oiio  # noqa: E402  (ships inside bpy, found only via the 
 
 SCENES_DIR = os.path.dirname(os.path.abspath(__file__))
 REFERENCES_DIR = os.path.join(SCENES_DIR, "references")
-SCENE_NAMES = ["cornell_area", "cornell_emissive", "glossy", "glass", "lamps", "instances"]
+SCENE_NAMES = ["cornell_area", "cornell_emissive", "glossy", "glass", "lamps", "instances",
+               "caustic", "indirect_door", "glossy_interreflection"]
 
 RENDERS = 8                 # independent renders per scene, for the variance estimate
 DEFAULT_TOTAL_SPP = 2048    # when the scene does not store tempera_reference_spp
