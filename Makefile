@@ -6,7 +6,15 @@ PY     := $(VENV)/bin/python
 SCENE  ?= scenes/cornell_area.blend
 OUT    ?= out/default
 
-.PHONY: setup native render test scenes references bench clean
+# Python 3.13 builds the cp313 wheel (Blender 5.1+) and runs the optional bpy 5.3 smoke test.
+PYTHON313 ?= $(firstword $(wildcard $(shell pyenv root 2>/dev/null)/versions/3.13*/bin/python3.13) python3.13)
+VENV313   := .venv313
+VENV42    := .venv42
+EXTENSION := dist/tempera-$(shell sed -n 's/^version = "\(.*\)"/\1/p' addon/blender_manifest.toml)-linux-x64.zip
+EXTENSION_SOURCES := $(shell find addon native pyproject.toml -type f -not -path '*/__pycache__/*')
+
+.PHONY: setup native render test scenes references bench clean extension venv313 venv42 test-bpy53
+.PHONY: bench-quality bench-quality-docs
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -24,8 +32,38 @@ render: setup
 	mkdir -p $(dir $(OUT))
 	$(PY) render.py $(SCENE) --spp 256 --output $(OUT).exr --output $(OUT).png
 
-test: setup
+test: setup extension
 	$(PY) -m pytest -q
+
+# The Blender extension: the add-on with the tempera-render and embreex wheels for cp311
+# and cp313, zipped and validated by Blender's own extension build tool.
+$(EXTENSION): $(VENV)/.installed $(EXTENSION_SOURCES)
+	$(PY) tools/build_extension.py --python313 $(PYTHON313) --output $@
+
+extension: $(EXTENSION)
+
+# bpy 5.3 on Python 3.13, nothing else: the extension zip must bring the rest.
+$(VENV313)/.installed:
+	$(PYTHON313) -m venv $(VENV313)
+	$(VENV313)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV313)/bin/python -m pip install --quiet bpy==5.3.0
+	touch $@
+
+venv313: $(VENV313)/.installed
+
+# bpy 4.2 LTS, the oldest Blender the manifest accepts (optional, like .venv313).
+$(VENV42)/.installed:
+	$(PYTHON) -m venv $(VENV42)
+	$(VENV42)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV42)/bin/python -m pip install --quiet bpy==4.2.23
+	touch $@
+
+venv42: $(VENV42)/.installed
+
+# The zip installed into fresh bpy 5.0 and 5.3 (and 4.2, if .venv42 exists) user
+# configurations, then a render.
+test-bpy53: setup extension venv313
+	$(PY) -m pytest -q blender_tests/test_extension.py
 
 scenes: setup
 	$(PY) scenes/build_scenes.py
@@ -33,5 +71,20 @@ scenes: setup
 references: setup
 	$(PY) scenes/render_references.py
 
+# The foundation benchmark; writes docs/BENCHMARKS.md. `make bench BENCH_ARGS=--quick`: a short run.
+bench: setup
+	$(PY) bench/bench_foundation.py $(BENCH_ARGS)
+
+# Speed against accuracy (issue 5): equal-time error curves and REMLT's parameter studies,
+# results in bench/results/quality.json, plots in docs/img/, a section of docs/BENCHMARKS.md.
+# About 35 minutes on 2 cores; `make bench-quality BENCH_QUALITY_ARGS=--quick`: a few minutes
+# (report under out/); BENCH_QUALITY_ARGS=--full: budgets 1-60 s. bench-quality-docs: the
+# plots and the section again from the stored results, rendering nothing.
+bench-quality: setup
+	$(PY) bench/error_vs_time.py $(BENCH_QUALITY_ARGS)
+
+bench-quality-docs: $(VENV)/.installed
+	$(PY) bench/error_vs_time.py --report-only $(BENCH_QUALITY_ARGS)
+
 clean:
-	rm -rf build $(VENV) out
+	rm -rf build dist $(VENV) $(VENV313) $(VENV42) out

@@ -3,8 +3,10 @@
     blender -b scene.blend -P render.py -- [OPTIONS]      (Blender has opened the file)
     python render.py scene.blend [OPTIONS]                (with the pip bpy module)
 
-Both forms run the same code below. Exit status: 0 on success, 2 for bad options or a
-missing file, 1 for a scene that cannot render; the reason is printed on one line.
+Both forms run the same code below. The scene's Tempera settings (Render Properties) are
+the defaults, and the options given here override them, so that with no options this
+renders what F12 renders. Exit status: 0 on success, 2 for bad options or a missing file,
+1 for a scene that cannot render; the reason is printed on one line.
 """
 from __future__ import annotations
 
@@ -21,23 +23,22 @@ if HERE not in sys.path:
 def parse_args(argv, scene_from_blender: bool):
     p = argparse.ArgumentParser(
         prog="render.py", description="Render a .blend file with Tempera.",
-        epilog="Exactly one of --time and --spp may be given; the default is --spp 64.")
+        epilog="Options left out take the scene's Tempera settings (64 samples in a scene "
+               "that never set them). At most one of --time and --spp may be given.")
     if not scene_from_blender:
         p.add_argument("scene", help="the .blend file to render")
-    p.add_argument("--algorithm", choices=["pt", "pssmlt", "remlt"], default="pt")
+    p.add_argument("--algorithm", choices=["pt", "pssmlt", "remlt"])
     budget = p.add_mutually_exclusive_group()
     budget.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
     budget.add_argument("--spp", type=int, metavar="N", help="samples per pixel")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=0, help="worker threads (0: one per core)")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--threads", type=int, help="worker threads (0: one per core)")
     p.add_argument("--max-depth", type=int, metavar="BOUNCES",
-                   help="maximum bounces, as Cycles' max_bounces (default: the scene's)")
+                   help="maximum bounces, with the meaning of Cycles' max_bounces")
     p.add_argument("--output", action="append", metavar="PATH",
                    help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
-    if args.spp is None and args.time is None:
-        args.spp = 64
     for path in args.output or []:
         if os.path.splitext(path)[1].lower() not in (".exr", ".png"):
             p.error(f"--output {path}: the extension must be .exr or .png")
@@ -66,6 +67,25 @@ class ProgressBar:
             sys.stderr.write("\n")
 
 
+def overrides(args) -> dict:
+    """The RenderSettings fields the command line sets; the scene's settings fill the rest."""
+    given = {"algorithm": args.algorithm, "seed": args.seed, "threads": args.threads,
+             "max_bounces": args.max_depth}
+    values = {k: v for k, v in given.items() if v is not None}
+    if args.spp is not None or args.time is not None:  # replaces the scene's Stop After
+        values.update(spp=args.spp, time=args.time)
+    return values
+
+
+def ensure_tempera():
+    """Register the add-on where Tempera is not installed (the pip bpy module, say), so that
+    a file saved with the Tempera engine opens without complaint and its settings are read."""
+    import bpy
+    if not hasattr(bpy.types.Scene, "tempera"):
+        import addon
+        addon.register()
+
+
 def fail(message: str, status: int = 1):
     sys.stderr.write(f"render.py: error: {message}\n")
     sys.exit(status)
@@ -80,10 +100,12 @@ def main():
         fail(f"no such file: {args.scene}", 2)
     import bpy
     from addon.export.render_depsgraph import export_for_render
+    from addon.settings import render_settings
     from tempera.image_io import write_exr, write_png
-    from tempera.renderer import Renderer, RenderSettings
+    from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
+    ensure_tempera()
     if not scene_from_blender:
         try:
             bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.scene), load_ui=False)
@@ -91,11 +113,11 @@ def main():
             fail(f"cannot open {args.scene}: {str(e).strip().splitlines()[-1]}", 2)
     blend_name = os.path.basename(bpy.data.filepath) or "untitled"
 
-    settings = RenderSettings(algorithm=args.algorithm, spp=args.spp, time=args.time,
-                              seed=args.seed, threads=args.threads, max_bounces=args.max_depth)
+    scene = bpy.context.scene
+    settings = render_settings(scene.tempera, frame=scene.frame_current, **overrides(args))
     t0 = time.perf_counter()
     try:
-        data = export_for_render(bpy.context.scene)
+        data = export_for_render(scene)
         export_seconds = time.perf_counter() - t0
         for w in data.warnings:
             sys.stderr.write(f"render.py: warning: {w}\n")

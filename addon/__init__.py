@@ -1,9 +1,20 @@
-"""Tempera, the Blender extension. Registration comes with the RenderEngine; for now it is empty."""
+"""Tempera, the Blender extension: a physically based render engine.
+
+Registration only: the settings (properties.py), the RenderEngine (engine.py) and the
+panels (ui.py). The native core comes from the tempera-render wheel the extension ships.
+"""
+import bpy
+
+from . import engine, properties, ui
 
 
 def register():
-    pass
+    properties.register()
+    bpy.utils.register_class(engine.TemperaRenderEngine)
+    ui.register()
 
 
 def unregister():
-    pass
+    ui.unregister()
+    bpy.utils.unregister_class(engine.TemperaRenderEngine)
+    properties.unregister()

@@ -57,7 +57,7 @@ def test_missing_file():
 @pytest.mark.parametrize("args, status, message", [
     (["--spp", "0"], 1, "spp must be positive"),
     (["--spp", "4", "--time", "2"], 2, "not allowed with"),
-    (["--algorithm", "remlt"], 1, "not available yet"),
+    (["--threads", "-1"], 1, "threads must be 0"),
     (["--algorithm", "bdpt"], 2, "invalid choice"),
     (["--output", "x.jpg"], 2, ".exr or .png"),
 ])

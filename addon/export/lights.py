@@ -17,7 +17,7 @@ def export_light(ob, matrix: np.ndarray, log):
     lamp = ob.data
     owner = f"light '{ob.name}'"
     color = np.array(lamp.color[:3], np.float64)
-    energy = lamp.energy * 2.0 ** lamp.exposure
+    energy = lamp.energy * 2.0 ** getattr(lamp, 'exposure', 0.0)  # Blender 4.2 has no exposure
     if getattr(lamp, 'use_temperature', False):
         color *= lamp.temperature_color[:3]     # Blender's own blackbody colour
     if getattr(lamp, 'use_nodes', False) and lamp.node_tree is not None:

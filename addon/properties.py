@@ -1,0 +1,119 @@
+"""Tempera's render settings, stored on the scene as scene.tempera.
+
+Names match tempera.renderer.RenderSettings fields where they have one (settings.py maps
+the rest), and defaults are RenderSettings' own, with render.py's 64 samples; the bounce
+limit follows Cycles' Light Paths unless the user turns that off (then 12, Cycles' default).
+"""
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
+
+ALGORITHMS = [
+    ('PT', "Path Tracing",
+     "Unidirectional path tracing with light sampling and MIS. The most samples per second, "
+     "and noise that is even and uncorrelated; slow to clean up light that arrives through "
+     "narrow paths (caustics, light through a gap)"),
+    ('PSSMLT', "PSSMLT",
+     "Kelemen's Metropolis light transport in primary sample space. Each chain keeps a path "
+     "and mutates it, so hard-to-find light is explored once found; the price is blotchy, "
+     "correlated noise early on and a global brightness set by the bootstrap"),
+    ('REMLT', "REMLT",
+     "Replica-exchange Metropolis: chains on a ladder of relaxed (flattened) targets swap "
+     "paths, so the sharp level escapes the regions it would stick in. Steadier than PSSMLT "
+     "on difficult light, for more work per sample"),
+]
+
+HALTS = [
+    ('SAMPLES', "Samples", "Stop after a number of samples per pixel; the same seed then "
+                           "gives the same image"),
+    ('TIME', "Time", "Stop after a rendering time; the image depends on the machine's speed"),
+    ('BOTH', "Samples or Time", "Stop at the sample count or the time limit, whichever comes "
+                                "first"),
+]
+
+COMBINES = [
+    ('MIS', "All Levels (MIS)",
+     "Combine every level's samples with the balance heuristic: uses all the work, and the "
+     "relaxed levels fill in what the sharp level misses"),
+    ('LEVEL0', "Sharp Level Only",
+     "Use only the level that samples the true target: simpler to reason about, discards the "
+     "other levels' samples"),
+]
+
+
+class TemperaRenderSettings(bpy.types.PropertyGroup):
+    algorithm: EnumProperty(
+        name="Algorithm", items=ALGORITHMS, default='PT',
+        description="How light paths are found")
+    halt: EnumProperty(
+        name="Stop After", items=HALTS, default='SAMPLES',
+        description="When a frame is finished. Every mode ends, so animations always advance")
+    samples: IntProperty(
+        name="Samples", default=64, min=1, soft_max=4096,
+        description="Samples per pixel (for Metropolis: paths per pixel, the bootstrap's and "
+                    "every level's proposals). Noise falls as one over the square root: 4x "
+                    "the samples halve it")
+    time_limit: FloatProperty(
+        name="Time Limit", default=60.0, min=0.1, soft_max=3600.0, unit='TIME_ABSOLUTE',
+        description="Rendering time per frame and view layer, export not included")
+    seed: IntProperty(
+        name="Seed", default=0, min=0,
+        description="Seed of every random decision: the same seed, samples and threads give "
+                    "the same image")
+    use_animated_seed: BoolProperty(
+        name="Animated Seed", default=False,
+        description="Add the frame number to the seed, so that noise changes from frame to "
+                    "frame instead of sticking to the screen")
+    threads: IntProperty(
+        name="Threads", default=0, min=0, soft_max=256,
+        description="Worker threads; 0 uses one per core. Each thread has its own chains "
+                    "and film, so the image depends on the thread count")
+    use_cycles_bounces: BoolProperty(
+        name="Use Cycles' Max Bounces", default=True,
+        description="Take the bounce limit from Cycles' Light Paths settings, so that a "
+                    "scene set up for Cycles renders with the same limit")
+    max_bounces: IntProperty(
+        name="Max Bounces", default=12, min=0, soft_max=64, max=1024,
+        description="Bounces allowed on a path, with Cycles' meaning (B bounces: up to B+1 "
+                    "scatterings). Fewer are faster and darker; indirect light needs several")
+
+    # Metropolis (PSSMLT, REMLT)
+    levels: IntProperty(
+        name="Levels", default=4, min=1, soft_max=8, max=32,
+        description="REMLT: levels on the ladder, the sharp target plus relaxed ones. More "
+                    "levels cross between hard-to-reach regions better, and split the work "
+                    "among more chains")
+    eps_ratio: FloatProperty(
+        name="Relaxation Ratio", default=4.0, min=1.0, soft_max=16.0,
+        description="REMLT: each level adds this many times more uniform mass than the one "
+                    "below it. Larger ratios reach a flat top level with fewer levels, but "
+                    "adjacent levels overlap less and swap less often")
+    exchange_interval: IntProperty(
+        name="Exchange Interval", default=1, min=0, soft_max=64,
+        description="REMLT: generations between swap attempts of adjacent levels; 0 never "
+                    "swaps. Swaps trace no rays, so frequent swaps are cheap mixing")
+    large_step_prob: FloatProperty(
+        name="Large Step Probability", default=0.3, min=0.0, max=1.0, subtype='FACTOR',
+        description="Chance that a mutation draws a fresh path instead of perturbing the "
+                    "current one. Higher explores the whole image more evenly; lower stays "
+                    "on the paths already found and explores them locally")
+    s1: FloatProperty(
+        name="Smallest Mutation", default=1.0 / 1024.0, min=1e-6, max=0.5, precision=5,
+        description="Smallest small-step size in primary sample space. Smaller steps are "
+                    "accepted more often but move less")
+    s2: FloatProperty(
+        name="Largest Mutation", default=1.0 / 64.0, min=1e-6, max=0.5, precision=5,
+        description="Largest small-step size in primary sample space. Larger steps move "
+                    "further per accepted mutation but are rejected more often")
+    combine: EnumProperty(
+        name="Combine", items=COMBINES, default='MIS',
+        description="REMLT: how the levels' samples make the image")
+
+
+def register():
+    bpy.utils.register_class(TemperaRenderSettings)
+    bpy.types.Scene.tempera = PointerProperty(type=TemperaRenderSettings, name="Tempera")
+
+
+def unregister():
+    del bpy.types.Scene.tempera
+    bpy.utils.unregister_class(TemperaRenderSettings)
