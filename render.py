@@ -15,6 +15,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
@@ -37,6 +39,25 @@ def parse_args(argv, scene_from_blender: bool):
                    help="maximum bounces, with the meaning of Cycles' max_bounces")
     p.add_argument("--output", action="append", metavar="PATH",
                    help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
+    mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
+    mlt.add_argument("--levels", type=int, metavar="K", help="remlt: levels on the ladder")
+    ladder = mlt.add_mutually_exclusive_group()
+    ladder.add_argument("--eps-ratio", type=float, metavar="R",
+                        help="remlt: geometric ladder eps_k = b * R^(k-1), k >= 1")
+    ladder.add_argument("--eps", type=float, nargs="+", metavar="E",
+                        help="remlt: explicit eps_1 .. eps_(K-1), as multiples of b")
+    mlt.add_argument("--exchange-interval", type=int, metavar="N",
+                     help="remlt: generations between exchange sweeps (0: never)")
+    mlt.add_argument("--large-step", type=float, metavar="P",
+                     help="large-step probability (0 allowed)")
+    mlt.add_argument("--s1", type=float, help="smallest Kelemen perturbation size")
+    mlt.add_argument("--s2", type=float, help="largest Kelemen perturbation size")
+    mlt.add_argument("--combine", choices=["mis", "level0"],
+                     help="remlt: combine all levels by MIS, or render from level 0 alone")
+    mlt.add_argument("--chains", type=int, metavar="N", help="chains per worker")
+    mlt.add_argument("--write-levels", metavar="PATH",
+                     help="remlt: also write each level's own estimate, PATH with _level<k> "
+                          "before the extension (EXR)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     for path in args.output or []:
@@ -70,7 +91,12 @@ class ProgressBar:
 def overrides(args) -> dict:
     """The RenderSettings fields the command line sets; the scene's settings fill the rest."""
     given = {"algorithm": args.algorithm, "seed": args.seed, "threads": args.threads,
-             "max_bounces": args.max_depth}
+             "max_bounces": args.max_depth, "levels": args.levels, "eps_ratio": args.eps_ratio,
+             "eps": tuple(args.eps) if args.eps else None,
+             "exchange_interval": args.exchange_interval, "large_step_prob": args.large_step,
+             "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains}
+    if args.write_levels:
+        given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}
     if args.spp is not None or args.time is not None:  # replaces the scene's Stop After
         values.update(spp=args.spp, time=args.time)
@@ -153,7 +179,37 @@ def main():
           f"{stats['rays_per_second'] / 1e6:.2f} M rays/s, mean RGB "
           f"{' '.join(f'{v:.4f}' for v in snap.image[..., :3].mean(axis=(0, 1)))}"
           + (f", {stats['rejected_paths']} non-finite paths rejected" if stats["rejected_paths"] else ""))
+    if args.write_levels:
+        write_level_images(args.write_levels, renderer, metadata)
+    if stats.get("acceptance"):
+        print(metropolis_summary(stats))
     for path in args.output or []:
+        print(f"wrote {path}")
+
+
+def metropolis_summary(stats) -> str:
+    levels = " ".join(f"{a:.3f}" for a in stats["acceptance"])
+    swaps = " ".join(f"{a:.3f}" for a in stats.get("swap_acceptance", []))
+    ess = stats.get("effective_samples") or []
+    ess_text = " ".join("-" if e is None else f"{e:.0f}" for e in ess)
+    return (f"  b = {stats['b']:.6g} +- {stats['b_stderr']:.2g}; "
+            f"{stats['mutations_per_second'] / 1e6:.2f} M mutations/s; acceptance per level "
+            f"[{levels}]; swap acceptance per pair [{swaps}]; effective samples per level "
+            f"[{ess_text}]" + (f"; {stats['message']}" if stats.get("message") else ""))
+
+
+def write_level_images(pattern, renderer, metadata):
+    from tempera.image_io import write_exr
+
+    levels = renderer.level_images()
+    if levels is None:
+        sys.stderr.write("render.py: warning: --write-levels needs --algorithm pssmlt or remlt\n")
+        return
+    stem, ext = os.path.splitext(pattern)
+    for k, image in enumerate(levels):
+        rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
+        path = f"{stem}_level{k}{ext or '.exr'}"
+        write_exr(path, rgba, {**metadata, "tempera:level": k})
         print(f"wrote {path}")
 
 

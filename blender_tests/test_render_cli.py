@@ -74,3 +74,25 @@ def test_scene_without_camera(tmp_path):
     p = run(path, "--spp", 1)
     assert p.returncode == 1
     assert "no active camera" in last_line(p.stderr)
+
+
+def test_remlt_with_its_settings_writes_levels_and_statistics(tmp_path):
+    exr, levels = tmp_path / "r.exr", tmp_path / "lv.exr"
+    p = run(DEFAULT_SCENE, "--algorithm", "remlt", "--spp", 8, "--levels", 3, "--eps-ratio", 8,
+            "--large-step", 0.2, "--quiet", "--output", exr, "--write-levels", levels)
+    assert p.returncode == 0, p.stderr
+    assert "acceptance per level" in p.stdout and "swap acceptance per pair" in p.stdout
+    _, _, meta = read_exr(str(exr))
+    assert meta["tempera:algorithm"] == "remlt" and meta["tempera:levels"] == 3
+    for key in ("tempera:acceptance", "tempera:swap_acceptance", "tempera:b",
+                "tempera:b_stderr", "tempera:mutations_per_second", "tempera:effective_samples"):
+        assert key in meta, key
+    for k in range(3):
+        pixels, _, level_meta = read_exr(str(tmp_path / f"lv_level{k}.exr"))
+        assert np.isfinite(pixels).all() and level_meta["tempera:level"] == k
+
+
+def test_bad_metropolis_setting_names_it():
+    p = run(DEFAULT_SCENE, "--algorithm", "remlt", "--levels", 0)
+    assert p.returncode == 1
+    assert "level" in last_line(p.stderr)
