@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-for _p in (_ROOT, os.path.join(_ROOT, "native")):
+for _p in (_ROOT, os.path.join(_ROOT, "native"), os.path.join(_ROOT, "scenes")):
     if _p not in sys.path:
         sys.path.append(_p)
 
@@ -34,6 +34,7 @@ oiio = pytest.importorskip("OpenImageIO")
 
 import tempera  # noqa: E402
 from tempera import lights as tl  # noqa: E402
+from unbiased_cycles import make_cycles_unbiased  # noqa: E402
 
 RES = 16            # pixels per side
 ORTHO = 8.0         # metres covered by the image
@@ -47,15 +48,9 @@ SIGMAS = 5.0
 def _build_scene(seed):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    sc.render.engine = 'CYCLES'
+    make_cycles_unbiased(sc, SPP)
     c = sc.cycles
-    c.device = 'CPU'
-    c.samples = SPP
-    c.use_adaptive_sampling = False
-    c.use_denoising = False
     c.max_bounces = 0
-    c.sample_clamp_direct = 0.0
-    c.sample_clamp_indirect = 0.0
     c.seed = seed
     c.filter_width = 0.01           # the minimum: a pixel samples its centre
     sc.render.threads_mode = 'FIXED'

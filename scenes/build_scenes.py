@@ -17,6 +17,8 @@ import bmesh
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
+from unbiased_cycles import make_cycles_unbiased  # beside this script
+
 SCENES_DIR = os.path.dirname(os.path.abspath(__file__))
 
 RESOLUTION = 128
@@ -41,19 +43,13 @@ def new_empty_scene():
 
 def configure_cycles(scene, reference_spp):
     """Fixed, unbiased Cycles settings, so references and Tempera compare fairly."""
-    scene.render.engine = 'CYCLES'
+    make_cycles_unbiased(scene, PREVIEW_SAMPLES)
     scene.render.resolution_x = RESOLUTION
     scene.render.resolution_y = RESOLUTION
     scene.render.resolution_percentage = 100
     scene.view_settings.view_transform = 'Standard'
 
     cycles = scene.cycles
-    cycles.device = 'CPU'
-    cycles.samples = PREVIEW_SAMPLES
-    cycles.use_denoising = False
-    cycles.use_adaptive_sampling = False
-    cycles.sample_clamp_direct = 0.0
-    cycles.sample_clamp_indirect = 0.0
     cycles.blur_glossy = 0.0
     cycles.light_sampling_threshold = 0.0
     cycles.caustics_reflective = True

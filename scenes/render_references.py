@@ -21,6 +21,8 @@ sys.path.append(os.path.join(bpy.utils.resource_path('LOCAL'),
                              'python/lib/python3.11/site-packages'))
 import OpenImageIO as oiio  # noqa: E402  (ships inside bpy, found only via the path above)
 
+from unbiased_cycles import make_cycles_unbiased  # noqa: E402  (beside this script)
+
 SCENES_DIR = os.path.dirname(os.path.abspath(__file__))
 REFERENCES_DIR = os.path.join(SCENES_DIR, "references")
 SCENE_NAMES = ["cornell_area", "cornell_emissive", "glossy", "glass", "lamps", "instances",
@@ -41,14 +43,8 @@ def prepare_for_reference(scene, spp):
     The .blend already holds these settings; they are repeated so an edited file
     cannot silently weaken a reference."""
     scene.render.threads_mode = 'AUTO'
-    cycles = scene.cycles
-    cycles.device = 'CPU'
-    cycles.samples = spp
-    cycles.use_animated_seed = False
-    cycles.use_denoising = False
-    cycles.use_adaptive_sampling = False
-    cycles.sample_clamp_direct = 0.0
-    cycles.sample_clamp_indirect = 0.0
+    make_cycles_unbiased(scene, spp)
+    scene.cycles.use_animated_seed = False
 
     image = scene.render.image_settings
     image.file_format = 'OPEN_EXR'

@@ -1,0 +1,13 @@
+"""The Cycles settings every comparison with Tempera uses: fixed samples on the CPU, and
+nothing that trades bias for noise (no denoising, adaptive sampling or clamping)."""
+
+
+def make_cycles_unbiased(scene, samples: int) -> None:
+    scene.render.engine = 'CYCLES'
+    cycles = scene.cycles
+    cycles.device = 'CPU'
+    cycles.samples = samples
+    cycles.use_denoising = False
+    cycles.use_adaptive_sampling = False
+    cycles.sample_clamp_direct = 0.0
+    cycles.sample_clamp_indirect = 0.0
