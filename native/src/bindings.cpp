@@ -8,6 +8,7 @@
 #include <string>
 
 #include "mlt_bindings.h"
+#include "geometry_check.h"
 #include "path_tracer.h"
 #include "scene.h"
 
@@ -112,6 +113,29 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
 
 NB_MODULE(_core, m) {
     m.doc() = "Tempera's native core: scene, path evaluation and integrators.";
+
+    m.def("check_geometry",
+          [](In<float> positions, In<int32_t> triangles,
+             nb::ndarray<float, nb::c_contig, nb::device::cpu> normals,
+             nb::ndarray<uint8_t, nb::c_contig, nb::device::cpu> degenerate) {
+              size_t T = triangles.size() / 3;
+              if (normals.size() != 9 * T || degenerate.size() != T)
+                  throw std::invalid_argument("check_geometry: arrays of different lengths");
+              size_t V = positions.size() / 3;
+              for (size_t i = 0; i < 3 * T; ++i)
+                  if (triangles.data()[i] < 0 || size_t(triangles.data()[i]) >= V)
+                      throw std::invalid_argument("a triangle indexes a vertex that does not exist");
+              GeometryCheck r;
+              {
+                  nb::gil_scoped_release release;
+                  r = check_geometry(positions.data(), triangles.data(), normals.data(),
+                                     int64_t(T), degenerate.data());
+              }
+              return nb::make_tuple(r.first_nonfinite, r.degenerate, r.normals_repaired);
+          },
+          nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("degenerate"),
+          "Checks triangles in one pass: (first non-finite triangle or -1, degenerate count, "
+          "repaired corner normals); fills `degenerate` and repairs `normals` in place.");
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,

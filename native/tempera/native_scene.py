@@ -61,8 +61,8 @@ def camera_record(cam) -> np.ndarray:
 def scene_radius(data: SceneData) -> float:
     if data.num_triangles == 0:
         return 1.0
-    used = data.positions[np.unique(data.triangles)]
-    lo, hi = used.min(axis=0), used.max(axis=0)
+    # All vertices, referenced or not: a bound for light selection needs no more precision.
+    lo, hi = data.positions.min(axis=0), data.positions.max(axis=0)
     return float(max(0.5 * np.linalg.norm(hi - lo), 1e-3))
 
 

@@ -124,27 +124,18 @@ class SceneData:
         if T and (self.material_ids.min() < 0 or self.material_ids.max() >= len(self.materials)):
             raise SceneError("a triangle indexes a material that does not exist")
         if T:
-            corners = self.positions[self.triangles]             # (T, 3, 3)
-            bad = ~np.isfinite(corners).all(axis=(1, 2))
-            if bad.any():
-                name = self.object_of_triangle(int(np.argmax(bad)))
+            from . import _core  # the one-pass check; this module is otherwise pure Python
+
+            degenerate = np.zeros(T, np.uint8)
+            bad, dropped, repaired = _core.check_geometry(self.positions, self.triangles,
+                                                          self.normals, degenerate)
+            if bad >= 0:
+                name = self.object_of_triangle(int(bad))
                 raise SceneError(f"object '{name}' has vertices that are NaN or infinite")
-            # Degenerate triangles cannot be hit and would divide by zero as emitters: drop them.
-            area2 = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
-                                            corners[:, 2] - corners[:, 0]), axis=1)
-            degenerate = ~(area2 > 0)
-            if degenerate.any():
-                self._drop_triangles(degenerate)
-            n = self.normals
-            good_n = np.isfinite(n).all(axis=2) & (np.linalg.norm(n, axis=2) > 1e-12)
-            if not good_n.all():
-                # Fall back to the geometric normal at corners whose shading normal is unusable.
-                corners = self.positions[self.triangles]
-                ng = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-                ng /= np.linalg.norm(ng, axis=1, keepdims=True)
-                fix = ~good_n
-                self.normals[fix] = np.broadcast_to(ng[:, None, :], n.shape)[fix]
-                self.warnings.append(f"{int(fix.sum())} corner normals were not finite; "
+            if dropped:
+                self._drop_triangles(degenerate.astype(bool))
+            if repaired:
+                self.warnings.append(f"{repaired} corner normals were not finite or zero; "
                                      "used the face normal there")
         for m in self.materials:
             values = [*m.emission] + [v for lobe in m.lobes
