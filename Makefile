@@ -71,7 +71,7 @@ scenes: setup
 references: setup
 	$(PY) scenes/render_references.py
 
-# The foundation benchmark; writes docs/BENCHMARKS.md. `make bench BENCH_ARGS=--quick`: a short run.
+# The foundation benchmark: the Throughput section of docs/BENCHMARKS.md. `make bench BENCH_ARGS=--quick`: a short run, printed only.
 bench: setup
 	$(PY) bench/bench_foundation.py $(BENCH_ARGS)
 
