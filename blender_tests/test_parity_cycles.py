@@ -20,6 +20,9 @@ from tempera.renderer import Renderer, RenderSettings
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 REFERENCES = sorted(p.stem for p in (SCENES / "references").glob("*.exr"))
 SPP = 128
+# Scenes whose image mean is too noisy at SPP for the 1.5% criterion to mean anything
+# (the caustic's mean has ~2% standard error at 128 spp) get more samples.
+SPP_FOR = {"caustic": 2048}
 MEAN_TOLERANCE = 0.015
 Z_LIMIT = 5.0
 
@@ -47,8 +50,12 @@ def test_every_scene_has_a_reference():
 @pytest.mark.parametrize("name", REFERENCES)
 def test_pt_matches_cycles(name):
     ref, ref_var = load_reference(name)
-    snap = render_tempera(name)
+    snap = render_tempera(name, spp=SPP_FOR.get(name, SPP))
     assert snap.image.shape[:2] == ref.shape[:2]
+    # The mean criterion must have power: the tolerance at least two standard errors.
+    pixels = ref.shape[0] * ref.shape[1]
+    mean_se = np.sqrt((snap.variance.sum(axis=(0, 1)) + ref_var.sum(axis=(0, 1)))) / pixels
+    assert np.all(mean_se < MEAN_TOLERANCE / 2 * ref.mean(axis=(0, 1))), (name, mean_se)
     assert np.isfinite(snap.image).all()
     c = compare(snap.image, snap.variance, ref, ref_var)
     report = (f"{name}: mean ratio {np.round(c.mean_ratio, 4)}, excess-error z {c.excess_error_z:.2f}, "
