@@ -35,7 +35,7 @@ struct PyScene {
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
             In<float> light_powers, In<float> camera, int width, int height, In<float> world,
-            int max_bounces, float scene_radius)
+            int max_bounces)
         : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
@@ -77,7 +77,6 @@ struct PyScene {
         cam.height = height;
         scene.world = load3(world.data());
         scene.max_bounces = max_bounces;
-        scene.scene_radius = scene_radius;
         scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
                     int(num_materials), lights.data(), int(num_lights), light_powers.data());
     }
@@ -139,11 +138,11 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, In<float>, int, int, In<float>, int, float>(),
+                      In<float>, In<float>, int, int, In<float>, int>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
-             nb::arg("max_bounces"), nb::arg("scene_radius"))
+             nb::arg("max_bounces"))
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",

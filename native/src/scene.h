@@ -71,7 +71,6 @@ struct Scene {
     Camera camera;
     Vec3 world;                          // constant background radiance
     int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
-    float scene_radius = 1;
 
     // Light selection over lamps first, then emissive triangles, proportional to power.
     std::vector<int32_t> emitter_triangles;

@@ -85,8 +85,7 @@ class NativeScene:
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), width=int(cam.width), height=int(cam.height),
-            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces),
-            scene_radius=radius)
+            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))
         self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
             mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)

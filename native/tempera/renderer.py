@@ -204,7 +204,7 @@ class Renderer:
         h, w = self.scene.height, self.scene.width
         if out is None:
             out = np.empty((h, w, 4), np.float32)
-        if self.settings.algorithm != "pt":  # other films: no shortcut yet
+        if self.is_mlt:  # splat films: no shortcut yet
             out[...] = self.snapshot().image
             return out
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
