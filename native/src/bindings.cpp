@@ -11,6 +11,7 @@
 #include "geometry_check.h"
 #include "path_tracer.h"
 #include "scene.h"
+#include "texture_bindings.h"
 
 namespace nb = nanobind;
 using namespace tempera;
@@ -193,4 +194,5 @@ NB_MODULE(_core, m) {
         });
 
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
+    bind_textures(m);
 }

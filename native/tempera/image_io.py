@@ -1,7 +1,8 @@
 """Image files through OpenImageIO: float32 RGBA EXR with metadata, and sRGB PNG.
 
 Arrays here are (H, W, C) with row 0 at the top of the image, OpenImageIO's orientation.
-OpenImageIO ships inside the bpy wheel without being on sys.path; `openimageio()` finds it.
+OpenImageIO and PyOpenColorIO ship inside the bpy wheel without being on sys.path;
+`openimageio()` and `opencolorio()` find them.
 """
 from __future__ import annotations
 
@@ -16,22 +17,32 @@ import numpy as np
 
 def openimageio():
     """Import OpenImageIO: a standalone install, or the copy bundled inside bpy."""
+    return _standalone_or_bundled("OpenImageIO")
+
+
+def opencolorio():
+    """Import PyOpenColorIO: a standalone install, or the copy bundled inside bpy."""
+    return _standalone_or_bundled("PyOpenColorIO")
+
+
+def _standalone_or_bundled(name: str):
+    # Blender ships OpenImageIO and PyOpenColorIO in its own site-packages, which the pip
+    # bpy module does not put on sys.path (inside a real Blender they import directly).
     try:
-        import OpenImageIO
-        return OpenImageIO
+        return importlib.import_module(name)
     except ImportError:
         pass
     spec = importlib.util.find_spec("bpy")
     if spec is None or not spec.submodule_search_locations:
-        raise ImportError("OpenImageIO is not installed, and no bpy package bundles it")
+        raise ImportError(f"{name} is not installed, and no bpy package bundles it")
     for root in spec.submodule_search_locations:
         pattern = os.path.join(root, "*", "python", "lib", "python3*", "site-packages")
         for path in sorted(glob.glob(pattern)):
-            if os.path.isdir(os.path.join(path, "OpenImageIO")):
-                sys.path.append(path)
-                import OpenImageIO
-                return OpenImageIO
-    raise ImportError("bpy is installed but its bundled OpenImageIO was not found")
+            if os.path.isdir(os.path.join(path, name)):
+                if path not in sys.path:
+                    sys.path.append(path)
+                return importlib.import_module(name)
+    raise ImportError(f"bpy is installed but its bundled {name} was not found")
 
 
 def _write(path: str, pixels: np.ndarray, fmt, channel_names=None, metadata=None) -> None:
