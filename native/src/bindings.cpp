@@ -35,7 +35,7 @@ struct PyScene {
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
             In<float> light_powers, In<float> camera, int width, int height, In<float> world,
-            int max_bounces)
+            int max_bounces, float filter_width, bool splat_filter)
         : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
@@ -77,6 +77,11 @@ struct PyScene {
         cam.height = height;
         scene.world = load3(world.data());
         scene.max_bounces = max_bounces;
+        if (!(filter_width > 0.f && filter_width <= PixelFilter::kMaxWidth))
+            throw std::invalid_argument("filter_width must lie in (0, 10] pixels, got " +
+                                        std::to_string(filter_width));
+        scene.filter_width = filter_width;
+        scene.splat_filter = splat_filter;
         scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
                     int(num_materials), lights.data(), int(num_lights), light_powers.data());
     }
@@ -103,9 +108,17 @@ nb::ndarray<nb::numpy, float> rows3(float* p, int n) {
     return nb::ndarray<nb::numpy, float>(p, 2, shape, nb::handle());
 }
 
-nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, const Film& f, int channels) {
-    size_t shape[3] = {size_t(f.height()), size_t(f.width()), size_t(channels)};
-    return nb::ndarray<nb::numpy, const double>(v.data(), channels == 1 ? 2 : 3, shape, nb::handle());
+// A view of one of the film's arrays: (groups,)? (H, W) or the sample grid's (grid),
+// then (3,) for colour sums.
+nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, const Film& f,
+                                               bool grouped, bool colour, bool grid = false) {
+    size_t shape[4];
+    size_t nd = 0;
+    if (grouped) shape[nd++] = Film::kGroups;
+    shape[nd++] = size_t(grid ? f.grid_height() : f.height());
+    shape[nd++] = size_t(grid ? f.grid_width() : f.width());
+    if (colour) shape[nd++] = 3;
+    return nb::ndarray<nb::numpy, const double>(v.data(), nd, shape, nb::handle());
 }
 
 }  // namespace
@@ -138,11 +151,11 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, In<float>, int, int, In<float>, int>(),
+                      In<float>, In<float>, int, int, In<float>, int, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
-             nb::arg("max_bounces"))
+             nb::arg("max_bounces"), nb::arg("filter_width") = 1.5f, nb::arg("splat_filter") = true)
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",
@@ -176,12 +189,34 @@ NB_MODULE(_core, m) {
                          return nb::ndarray<nb::numpy, float>(t.wf().shadow_tfar(), 1, shape, nb::handle());
                      },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, 3); },
+        // The film's sums (film.h), views into the live film: per group, sum of w L and
+        // of w; over both groups, sum of (w L)^2, of w^2 L and of w^2; samples per grid cell.
+        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, true, true); },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_sq(), f, 3); },
+        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.weight_sum(), f, true, false); },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_count", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.count(), f, 1); },
+        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_sq(), f, false, true); },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("film_sum_wx", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_wx(), f, false, true); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_sum_w2", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_w2(), f, false, false); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_count", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.count(), f, true, false, true); },
+                     nb::rv_policy::reference_internal)
+        // (groups, H, W): each pixel's expected sum of weights, computed from the counts.
+        .def_prop_ro("film_expected_weight", [](PyPathTracer& t) {
+                         const Film& f = t.tracer->film();
+                         std::vector<double> d;
+                         {
+                             nb::gil_scoped_release release;
+                             d = f.expected_weight();
+                         }
+                         auto* owned = new std::vector<double>(std::move(d));
+                         nb::capsule del(owned, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+                         size_t shape[3] = {Film::kGroups, size_t(f.height()), size_t(f.width())};
+                         return nb::ndarray<nb::numpy, double>(owned->data(), 3, shape, del);
+                     }, nb::rv_policy::move)
+        .def_prop_ro("film_splats", [](PyPathTracer& t) { return t.tracer->film().splats(); })
         .def("stats", [](PyPathTracer& t) {
             const WavefrontStats& s = t.wf().stats();
             nb::dict d;

@@ -26,10 +26,10 @@ void MltConfig::validate() const {
     if (bootstrap < 0) throw std::invalid_argument("bootstrap samples must be >= 0");
 }
 
-PathValue make_path_value(const Vec3& radiance, int pixel) {
+PathValue make_path_value(const Vec3& radiance, const CameraSample& at) {
     PathValue v;
     v.radiance = radiance;
-    v.pixel = pixel;
+    v.at = at;
     bool ok = is_finite(radiance) && radiance.x >= 0.f && radiance.y >= 0.f && radiance.z >= 0.f;
     // Luminance in double: a float sum of three values near FLT_MAX could overflow.
     v.I = ok ? 0.2126 * double(radiance.x) + 0.7152 * double(radiance.y) +
@@ -38,10 +38,11 @@ PathValue make_path_value(const Vec3& radiance, int pixel) {
     return v;
 }
 
-ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height, int max_dims)
+ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height, int max_dims,
+                                 float splat_width)
     : config_(config), K_(int(config.eps_rel.size())),
       ladders_(std::max(1, config.chains / std::max(1, int(config.eps_rel.size())))),
-      film_(width, height, int(config.eps_rel.size()), config.level_images) {
+      film_(width, height, int(config.eps_rel.size()), config.level_images, splat_width) {
     config_.validate();
     chains_.resize(size_t(ladders_) * K_);
     samples_.resize(num_chains(), max_dims, config_.mutation);
@@ -152,13 +153,13 @@ void ChainPopulation::splat(int level, const PathValue& v, double weight) {
     if (!(weight > 0.0) || !(v.I > 0.0)) return;  // nothing to add, or a guarded value
     if (config_.combine == Combine::Mis) {
         double d = mixture_.mixture_density(v.I);
-        film_.add(v.pixel, v.radiance, weight / d, weight * mixture_.mixture_density_db(v.I) / (d * d));
+        film_.add(v.at, v.radiance, weight / d, weight * mixture_.mixture_density_db(v.I) / (d * d));
     } else if (level == 0) {
         double f = v.I + mixture_.eps(0);  // weight c_0 / f, c_0 = b + eps_0
-        film_.add(v.pixel, v.radiance, weight * mixture_.level_weight(0, v.I), weight / f);
+        film_.add(v.at, v.radiance, weight * mixture_.level_weight(0, v.I), weight / f);
     }
     if (film_.keeps_levels())
-        film_.add_level(level, v.pixel, v.radiance, weight * mixture_.level_weight(level, v.I));
+        film_.add_level(level, v.at, v.radiance, weight * mixture_.level_weight(level, v.I));
 }
 
 void ChainPopulation::record_h(int c, double h) {

@@ -52,11 +52,11 @@ struct MltConfig {
 // I = luminance. I < 0 marks a guarded value (NaN, infinite or negative): never accepted.
 struct PathValue {
     Vec3 radiance;
-    int pixel = 0;
+    CameraSample at;   // where it lands on the film
     double I = 0;
     bool valid() const { return I >= 0.0; }
 };
-PathValue make_path_value(const Vec3& radiance, int pixel);
+PathValue make_path_value(const Vec3& radiance, const CameraSample& at);
 
 // Batch lengths for the autocorrelation time: 4, 16, 64, 256, 1024 steps.
 constexpr int kBatchScales = 5;
@@ -73,8 +73,10 @@ struct LevelStats {
 
 class ChainPopulation {
   public:
-    // max_dims: the most primary-sample dimensions a point can read.
-    ChainPopulation(const MltConfig& config, int width, int height, int max_dims);
+    // max_dims: the most primary-sample dimensions a point can read. splat_width: the
+    // film's filter width when it splats, 0 for the one-pixel filter (see SplatFilm).
+    ChainPopulation(const MltConfig& config, int width, int height, int max_dims,
+                    float splat_width = 0.f);
 
     // -- bootstrap ------------------------------------------------------------------
     int64_t bootstrap_size() const { return int64_t(boot_.size()); }
@@ -147,8 +149,8 @@ class ChainPopulation {
         for (int k = 0; k < K_; ++k) {
             int c = at_level_[size_t(l) * K_ + k];
             const Chain& ch = chains_[c];
-            film_.prefetch(ch.current.pixel);
-            film_.prefetch(ch.proposal.pixel);
+            film_.prefetch(ch.current.at.pixel);
+            film_.prefetch(ch.proposal.at.pixel);
             samples_.prefetch_restore(c);
         }
     }

@@ -175,6 +175,7 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                          return nb::ndarray<nb::numpy, float>(t.wf().shadow_tfar(), 1, shape, nb::handle());
                      },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("film_area", [](PyMlt& t) { return t.mlt->population().film().sample_area(); })
         .def_prop_ro("film_combined", [](PyMlt& t) { return combined_view(t.mlt->population()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_combined_db", [](PyMlt& t) { return combined_view(t.mlt->population(), true); },
@@ -226,6 +227,7 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def("run", [](PyToy& t, int64_t generations) { t.toy->run(generations); }, NoGil())
         .def("clear_estimates", [](PyToy& t) { t.toy->population().clear_estimates(); },
              "Drops the film and statistics so far, keeping the chains (a burn-in).")
+        .def_prop_ro("film_area", [](PyToy& t) { return t.toy->population().film().sample_area(); })
         .def_prop_ro("film_combined", [](PyToy& t) { return combined_view(t.toy->population()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_combined_db", [](PyToy& t) { return combined_view(t.toy->population(), true); },

@@ -1,6 +1,7 @@
 #include "mlt_integrator.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace tempera {
 
@@ -14,8 +15,9 @@ int max_path_dims(const Scene& scene) {
 
 MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
                              int64_t proposals)
-    : scene_(scene),
-      population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene)),
+    : scene_(scene), filter_(scene.filter_width),
+      population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene),
+                  scene.splat_filter ? scene.filter_width : 0.f),
       slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
       ready_(population_.num_chains(), 0), camera_(population_.num_chains()),
       order_(population_.num_chains()), tile_(population_.num_chains()),
@@ -31,9 +33,19 @@ template <typename Uniform>
 CameraSample MltIntegrator::camera_sample(Uniform&& u, int& x, int& y) const {
     const Camera& cam = scene_.camera;
     float ux = u(kDimPixelX), uy = u(kDimPixelY);
+    CameraSample cs;
+    if (scene_.splat_filter) {
+        // Uniform over the image and the filter's margin: the film splats the footprint.
+        int m = filter_.margin();
+        cs.film_x = ux * float(cam.width + 2 * m) - float(m);
+        cs.film_y = uy * float(cam.height + 2 * m) - float(m);
+        x = std::min(std::max(int(std::floor(cs.film_x)), 0), cam.width - 1);
+        y = std::min(std::max(int(std::floor(cs.film_y)), 0), cam.height - 1);
+        cs.pixel = y * cam.width + x;
+        return cs;
+    }
     x = std::min(int(ux * float(cam.width)), cam.width - 1);
     y = std::min(int(uy * float(cam.height)), cam.height - 1);
-    CameraSample cs;
     cs.pixel = y * cam.width + x;
     cs.film_x = float(x) + 0.5f + filter_.sample(u(kDimFilterX));
     cs.film_y = float(y) + 0.5f + filter_.sample(u(kDimFilterY));
@@ -127,7 +139,7 @@ float MltIntegrator::sample(int slot, int dim) {
 }
 
 void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3& radiance) {
-    PathValue v = make_path_value(radiance, sample.pixel);
+    PathValue v = make_path_value(radiance, sample);
     if (phase_ == Phase::Bootstrap) {
         population_.record_bootstrap(slot_sample_[slot], v);
         return;

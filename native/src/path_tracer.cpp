@@ -1,14 +1,17 @@
 #include "path_tracer.h"
 
+#include <cmath>
+
 namespace tempera {
 
 PathTracer::PathTracer(const Scene& scene, uint64_t seed, int worker, int num_workers,
                        int64_t spp, int capacity)
     : scene_(scene), seed_(seed), worker_(worker), num_workers_(num_workers),
-      pixels_(int64_t(scene.camera.width) * scene.camera.height),
-      film_(scene.camera.width, scene.camera.height), rngs_(capacity),
+      film_(scene.camera.width, scene.camera.height, scene.filter_width, scene.splat_filter),
+      cells_(int64_t(film_.grid_width()) * film_.grid_height()), rngs_(capacity),
+      group_(capacity, 0),
       wavefront_(scene, capacity, *this) {
-    total_samples_ = spp > 0 ? spp * pixels_ : -1;
+    total_samples_ = spp > 0 ? spp * cells_ : -1;
     chunk_ = worker_;
 }
 
@@ -23,22 +26,49 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
     ++in_chunk_;
     Rng& rng = rngs_[slot];
     rng.seed(hash_key(seed_, uint64_t(s)), 0);
-    int64_t pixel = s % pixels_;
-    int x = int(pixel % scene_.camera.width), y = int(pixel / scene_.camera.width);
-    // Match the dimension layout even though independent samples do not need it.
-    rng.uniform();
-    rng.uniform();
-    sample.pixel = int(pixel);
-    sample.film_x = float(x) + 0.5f + filter_.sample(rng.uniform());
-    sample.film_y = float(y) + 0.5f + filter_.sample(rng.uniform());
+    int64_t cell = s % cells_, pass = s / cells_;
+    group_[slot] = int8_t(pass & 1);
+    int m = film_.margin();
+    int x = int(cell % film_.grid_width()) - m, y = int(cell / film_.grid_width()) - m;
+    // The dimension layout: the position in the cell, then the filter offset.
+    float ux = rng.uniform(), uy = rng.uniform();
+    float fx = rng.uniform(), fy = rng.uniform();
+    if (film_.splats()) {
+        cell_position(cell, pass, ux, uy);
+        // Kept below the cell's far edge, where float rounding of x + u could otherwise
+        // land it in the next cell.
+        sample.film_x = std::min(float(x) + ux, std::nextafter(float(x + 1), float(x)));
+        sample.film_y = std::min(float(y) + uy, std::nextafter(float(y + 1), float(y)));
+        int px = std::min(std::max(x, 0), scene_.camera.width - 1);
+        int py = std::min(std::max(y, 0), scene_.camera.height - 1);
+        sample.pixel = py * scene_.camera.width + px;
+    } else {
+        sample.pixel = y * scene_.camera.width + x;
+        sample.film_x = float(x) + 0.5f + film_.filter().sample(fx);
+        sample.film_y = float(y) + 0.5f + film_.filter().sample(fy);
+    }
     return true;
 }
 
+void PathTracer::cell_position(int64_t cell, int64_t pass, float& ux, float& uy) const {
+    // Roberts' R2 sequence, randomly shifted per cell and group (a Cranley-Patterson
+    // rotation): each point is uniform in the cell, so the splatting estimator stays
+    // unbiased, the groups are independent, and the points of one cell are evenly spread,
+    // so a pixel's sum of weights stays close to its expectation (docs/ALGORITHM.md,
+    // "The film").
+    constexpr double kPhi2 = 1.32471795724474602596;  // the plastic number
+    Rng shift(hash_key(seed_, uint64_t(cell), kCellShiftTag + uint64_t(pass & 1)), 0);
+    double k = double(pass >> 1);
+    double sx = shift.uniform_double() + k / kPhi2;
+    double sy = shift.uniform_double() + k / (kPhi2 * kPhi2);
+    ux = std::min(float(sx - std::floor(sx)), 0x1.fffffep-1f);
+    uy = std::min(float(sy - std::floor(sy)), 0x1.fffffep-1f);
+}
+
 void PathTracer::finish_path(int slot, const CameraSample& sample, const Vec3& radiance) {
-    (void)slot;
     bool valid = is_finite(radiance) && radiance.x >= 0.f && radiance.y >= 0.f && radiance.z >= 0.f;
     if (!valid) ++rejected_;
-    film_.add(sample.pixel, valid ? radiance : Vec3(0.f));
+    film_.add(sample, group_[slot], valid ? radiance : Vec3(0.f));
 }
 
 }  // namespace tempera

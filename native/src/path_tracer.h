@@ -1,8 +1,9 @@
 // The unidirectional path tracer (--algorithm pt): independent samples, pixel by pixel.
 //
-// The flat sample index s covers [0, spp * pixels); pixel = s mod pixels. Workers take
-// interleaved chunks of it, and each sample's random numbers derive from (seed, s) alone,
-// so a fixed spp gives the same image whatever the thread count.
+// The flat sample index s covers [0, spp * cells); cell = s mod cells, where the cells are
+// the film's sample grid (the image's pixels, plus the filter's margin when splatting: see
+// film.h). Workers take interleaved chunks of it, and each sample's random numbers derive
+// from (seed, s) alone, so a fixed spp gives the same image whatever the thread count.
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -30,15 +31,18 @@ class PathTracer final : public PathSource {
 
   private:
     static constexpr int64_t kChunk = 1024;
+    static constexpr uint64_t kCellShiftTag = 0x63656c6c;  // "cell": the R2 shifts' stream
+    // Where the pass-th sample of a cell lies in it, in [0, 1)^2 (splatting only).
+    void cell_position(int64_t cell, int64_t pass, float& ux, float& uy) const;
     const Scene& scene_;
     uint64_t seed_;
     int worker_, num_workers_;
     int64_t total_samples_;   // -1: unlimited
     int64_t chunk_ = 0, in_chunk_ = 0;
-    int64_t pixels_;
-    PixelFilter filter_;
     Film film_;
+    int64_t cells_;           // of the film's sample grid
     std::vector<Rng> rngs_;
+    std::vector<int8_t> group_;   // per slot: the film group of its sample (film.h)
     std::atomic<bool> stopping_{false};
     uint64_t rejected_ = 0;
     Wavefront wavefront_;

@@ -71,6 +71,8 @@ struct Scene {
     Camera camera;
     Vec3 world;                          // constant background radiance
     int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
+    float filter_width = 1.5f;           // Cycles' Blackman-Harris filter_width, in pixels
+    bool splat_filter = true;            // splat samples over the footprint (film.h), or not
 
     // Light selection over lamps first, then emissive triangles, proportional to power.
     std::vector<int32_t> emitter_triangles;

@@ -32,7 +32,9 @@ class ToyTarget {
         int first_extra = rows_ > 1 ? 2 : 1;
         if (f != 0.0)
             for (int d = 0; d < extra_; ++d) f *= 2.0 * double(u(first_extra + d));
-        return make_path_value(Vec3(float(f)), col);
+        CameraSample at;
+        at.pixel = col;  // the toy's film has the one-pixel filter: one pixel per column
+        return make_path_value(Vec3(float(f)), at);
     }
 
   private:

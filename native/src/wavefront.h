@@ -15,6 +15,7 @@
 #pragma once
 #include <cstdint>
 #include <vector>
+#include "film.h"
 #include "math.h"
 #include "scene.h"
 
@@ -27,11 +28,6 @@ enum SampleDim : int {
     kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
     kDimBsdfV = 5, kDimRoulette = 6,
     kDimsPerBounce = 7,
-};
-
-struct CameraSample {
-    int pixel = 0;            // the pixel the sample is recorded in
-    float film_x = 0, film_y = 0;  // where its ray crosses the film, in pixels
 };
 
 // Where paths come from and where their results go: the integrators implement this.

@@ -3,8 +3,9 @@
 The native MltIntegrator (src/mlt_integrator.h) does the work; this module only turns
 RenderSettings into its arguments and merges the workers' films. Each worker has its own
 bootstrap (its own b) and its own chains. Its film holds sums whose normalisation is
-pixels / steps-per-level, so the merged image is pixels * sum(films) / sum(steps): the
-workers' estimates averaged with their step counts as weights.
+area / steps-per-level (area: the pixels that film positions are uniform over, the image
+and, when splatting, the filter's margin), so the merged image is area * sum(films) /
+sum(steps): the workers' estimates averaged with their step counts as weights.
 
 b, the integral of I, normalises every level, and its error is a global brightness error.
 The films carry their derivative with respect to b, and every large-step proposal is one
@@ -144,7 +145,8 @@ def combined_image(workers, width: int, height: int, refine_b: bool = True) -> t
         steps += w.steps_per_level
     if steps <= 0:
         return total, 0.0
-    return total * (width * height / steps), steps
+    # The sample area: the image, and the filter's margin when the film splats.
+    return total * (workers[0].film_area / steps), steps
 
 
 def level_images(workers, width: int, height: int) -> np.ndarray | None:
@@ -164,7 +166,7 @@ def level_images(workers, width: int, height: int) -> np.ndarray | None:
         steps += w.steps_per_level
     if total is None:
         return None
-    return total * (width * height / steps) if steps > 0 else total
+    return total * (workers[0].film_area / steps) if steps > 0 else total
 
 
 def progress(workers) -> float:

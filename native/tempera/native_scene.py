@@ -69,7 +69,7 @@ def scene_radius(data: SceneData) -> float:
 class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
-    def __init__(self, data: SceneData):
+    def __init__(self, data: SceneData, splat_filter: bool = True):
         import embreex.mesh_construction as mesh_construction
         import embreex.rtcore_scene as rtcore_scene
 
@@ -85,7 +85,8 @@ class NativeScene:
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), width=int(cam.width), height=int(cam.height),
-            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))
+            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces),
+            filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
         self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
             mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)

@@ -20,6 +20,7 @@ from .scene_data import SceneData, SceneError
 
 ALGORITHMS = ("pt", "pssmlt", "remlt")
 AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
+PIXEL_FILTERS = ("splat", "importance")
 
 
 @dataclass
@@ -31,6 +32,9 @@ class RenderSettings:
     threads: int = 0                # 0: one per core
     max_bounces: int | None = None  # None: the scene's (Cycles' max_bounces meaning)
     batch: int = 4096               # paths in flight per worker
+    # 'splat': each sample adds into every pixel of its filter footprint (lower noise);
+    # 'importance': Cycles' importance-sampled filter, one pixel per sample (its noise).
+    pixel_filter: str = "splat"
     # Metropolis (pssmlt, remlt); see tempera/mlt.py for the defaults' reasons.
     # For them, spp counts paths per pixel: the bootstrap's and the proposals' of all levels.
     levels: int = 4                 # remlt: K, the ladder's levels
@@ -63,6 +67,9 @@ class RenderSettings:
             raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
         if self.batch <= 0:
             raise SceneError("batch must be positive")
+        if self.pixel_filter not in PIXEL_FILTERS:
+            raise SceneError(f"unknown pixel filter '{self.pixel_filter}' "
+                             f"(choose from {', '.join(PIXEL_FILTERS)})")
         mlt.validate(self)
 
     @property
@@ -85,7 +92,7 @@ class Renderer:
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
         self.settings = settings
-        self.scene = NativeScene(data)
+        self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
@@ -177,24 +184,23 @@ class Renderer:
         h, w = self.scene.height, self.scene.width
         if self.is_mlt:
             return self._mlt_snapshot()
-        total = np.zeros((h, w, 3))
-        total_sq = np.zeros((h, w, 3))
-        count = np.zeros((h, w))
-        for worker in self.workers:
-            total += worker.film_sum
-            total_sq += worker.film_sum_sq
-            count += worker.film_count
-        n = np.maximum(count, 1.0)[..., None]
-        mean = total / n
-        # Variance of the mean: the sample variance over n, 0 where a pixel has < 2 samples.
-        var = np.maximum(total_sq / n - mean * mean, 0.0) / np.maximum(n - 1.0, 1.0)
-        var[count < 2] = 0.0
+        # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
+        names = ("film_sum", "film_weight_sum", "film_expected_weight", "film_sum_sq",
+                 "film_sum_wx", "film_sum_w2")
+        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
+        samples = int(np.sum(self.workers[0].film_count))
+        for worker in self.workers[1:]:
+            for total, n in zip(sums, names):
+                total += getattr(worker, n)
+            samples += int(np.sum(worker.film_count))
+        mean = film_mean(*sums[:3])
+        var = film_variance(mean, *sums)
         image = np.empty((h, w, 4), np.float32)
         image[..., :3] = mean
         image[..., 3] = 1.0
         # The guards upstream reject non-finite paths; this keeps the promise absolute.
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-        return Snapshot(image, var.astype(np.float32), int(count.sum()))
+        return Snapshot(image, var.astype(np.float32), samples)
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
         """snapshot().image alone, cheap enough to call while rendering (a display refresh).
@@ -208,13 +214,12 @@ class Renderer:
             out[...] = self.snapshot().image
             return out
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
-        total = np.array(self.workers[0].film_sum)
-        count = np.array(self.workers[0].film_count)
+        names = ("film_sum", "film_weight_sum", "film_expected_weight")
+        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
         for worker in self.workers[1:]:
-            total += worker.film_sum
-            count += worker.film_count
-        np.maximum(count, 1.0, out=count)
-        np.divide(total, count[..., None], out=out[..., :3], casting="unsafe")
+            for total, n in zip(sums, names):
+                total += getattr(worker, n)
+        out[..., :3] = film_mean(*sums)
         out[..., 3] = 1.0
         if not np.isfinite(out).all():
             np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -255,7 +260,8 @@ class Renderer:
             fractions.append(mlt.progress(self.workers))
         elif s.spp is not None:
             done = sum(w.stats()["paths"] for w in self.workers)
-            fractions.append(done / (s.spp * self.scene.width * self.scene.height))
+            cells = self.workers[0].film_count[0].size  # the sample grid, margin included
+            fractions.append(done / (s.spp * cells))
         return float(min(1.0, max(fractions)))
 
     def stats(self) -> dict:
@@ -267,6 +273,8 @@ class Renderer:
         elapsed = max(self.elapsed, 1e-9)
         traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
+        if not self.is_mlt:  # samples per cell of the sample grid (the margin's too)
+            pixels = self.workers[0].film_count[0].size
         extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
         return {
             **extra,
@@ -289,6 +297,43 @@ class Renderer:
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
+
+
+def film_mean(s, w, d) -> np.ndarray:
+    """Each pixel's estimate (H, W, 3) from the film's per-group sums (src/film.h).
+
+    s: (2, H, W, 3) sums of w L; w: (2, H, W) sums of weights; d: (2, H, W) their
+    expectations given the samples per cell. sum(w L) / D is unbiased (D is not random) but
+    carries the noise of the random weight sum (a flat image would come out noisy); each
+    group's weight-sum error (w_g - d_g) is a control variate with mean 0, and its
+    coefficient, the other group's own estimate, is independent of it, so the correction
+    keeps the estimate unbiased while cancelling that noise to first order
+    (docs/ALGORITHM.md, "The film"). With the one-pixel filter w = d: the plain mean.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        own = np.where(w[..., None] > 0, s / w[..., None], 0.0)  # each group's ratio estimate
+        cv = own[1] * (w[0] - d[0])[..., None] + own[0] * (w[1] - d[1])[..., None]
+        total = (d[0] + d[1])[..., None]
+        return np.where(total > 0, (s[0] + s[1] - cv) / total, 0.0)
+
+
+def film_variance(mean, s, w, d, q, r, t) -> np.ndarray:
+    """The variance of film_mean's estimate, (H, W, 3).
+
+    Samples are independent; given its position, a sample's X = w L has mean w x mean
+    (the image locally flat over a footprint) and the control variate has removed the
+    weights' own noise, so sum (X - w mean)^2 = q - 2 mean r + mean^2 t (q = sum X^2,
+    r = sum w X, t = sum w^2), over D^2, estimates the variance; dividing by
+    1 - t / (sum w)^2 corrects for the mean estimated from the same samples (n / (n - 1)
+    with the one-pixel filter, where this is the plain sample variance of the mean).
+    """
+    dd = d[0] + d[1]
+    ww = w[0] + w[1]
+    resid = np.maximum(q - 2.0 * mean * r + mean * mean * t[..., None], 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dof = 1.0 - t / (ww * ww)
+        ok = (dd > 0) & (dof > 1e-9)
+        return np.where(ok[..., None], resid / (dof * dd * dd)[..., None], 0.0)
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:

@@ -92,6 +92,7 @@ class SceneData:
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     max_bounces: int = 8                      # Cycles' max_bounces meaning
+    filter_width: float = 1.5                 # Cycles' Blackman-Harris filter_width, pixels
 
     @property
     def num_triangles(self) -> int:
@@ -112,6 +113,9 @@ class SceneData:
             raise SceneError(f"camera '{cam.name}': resolution {cam.width}x{cam.height} is empty")
         if not (np.isfinite(cam.to_world).all() and cam.half_width > 0 and cam.half_height > 0):
             raise SceneError(f"camera '{cam.name}': transform or field of view is not finite")
+        if not (0.0 < self.filter_width <= 10.0):
+            raise SceneError(f"the pixel filter width must lie in (0, 10] pixels "
+                             f"(Cycles' Film > Pixel Filter), got {self.filter_width}")
         self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
         self.triangles = np.ascontiguousarray(self.triangles, np.int32).reshape(-1, 3)
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)

@@ -227,7 +227,7 @@ def test_path_tracer_still_has_one_generation(plane):
     r = Renderer(plane, RenderSettings(spp=4, threads=1))
     assert r.workers[0].advance() == 0
     snap = r.run()
-    assert snap.samples == 4 * 16 * 16
+    assert snap.samples == 4 * 18 * 18  # the 16 x 16 image and the filter's one-cell margin
     assert isinstance(r.workers[0], _core.PathTracer)
 
 
@@ -258,7 +258,8 @@ def test_explicit_eps_ladder_may_include_level_zero(plane):
 def test_pssmlt_image_mean_is_the_refined_b(plane):
     # Level 0's estimate is linear in b, and on a grey scene each path's luminance is its
     # value: the image mean is b exactly, now b pooled from the bootstrap and large steps.
-    img, s, _ = render(plane, algorithm="pssmlt", seed=4, threads=2)
+    # (With the one-pixel filter: a splat near the edge puts part of its mass outside.)
+    img, s, _ = render(plane, algorithm="pssmlt", seed=4, threads=2, pixel_filter="importance")
     assert s["b_samples"] > s["bootstrap_samples"]  # the large steps added samples
     assert img.mean() == pytest.approx(s["b"], rel=1e-9)
     assert s["b_stderr"] < s["b_bootstrap_stderr"]
@@ -268,7 +269,8 @@ def test_refining_b_shrinks_the_brightness_error(plane):
     from tempera import mlt
     means = {True: [], False: []}
     for seed in SEEDS:
-        r = Renderer(plane, RenderSettings(algorithm="pssmlt", spp=128, threads=1, seed=seed, chains=256))
+        r = Renderer(plane, RenderSettings(algorithm="pssmlt", spp=128, threads=1, seed=seed, chains=256,
+                                           pixel_filter="importance"))  # the mean is b alone
         r.run()
         for refine in (True, False):
             means[refine].append(mlt.combined_image(r.workers, 16, 16, refine_b=refine)[0].mean())
@@ -276,6 +278,7 @@ def test_refining_b_shrinks_the_brightness_error(plane):
 
 
 def test_level_images_follow_the_refined_b(plane):
-    img, s, r = render(plane, algorithm="remlt", levels=2, combine="level0", level_images=True, seed=6)
+    img, s, r = render(plane, algorithm="remlt", levels=2, combine="level0", level_images=True, seed=6,
+                       pixel_filter="importance")  # the image mean is b exactly
     np.testing.assert_allclose(r.level_images()[0], img, rtol=1e-6)
     assert img.mean() == pytest.approx(s["b"], rel=1e-6)
