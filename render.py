@@ -37,6 +37,11 @@ def parse_args(argv, scene_from_blender: bool):
     p.add_argument("--threads", type=int, help="worker threads (0: one per core)")
     p.add_argument("--max-depth", type=int, metavar="BOUNCES",
                    help="maximum bounces, with the meaning of Cycles' max_bounces")
+    p.add_argument("--pixel-filter", choices=["splat", "importance"],
+                   help="splat: each sample adds into every pixel of its filter footprint "
+                        "(the default: about half the noise); importance: Cycles' own "
+                        "importance-sampled filter, one pixel per sample (noise that matches "
+                        "Cycles' sample for sample)")
     p.add_argument("--output", action="append", metavar="PATH",
                    help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
     mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
@@ -94,7 +99,8 @@ def overrides(args) -> dict:
              "max_bounces": args.max_depth, "levels": args.levels, "eps_ratio": args.eps_ratio,
              "eps": tuple(args.eps) if args.eps else None,
              "exchange_interval": args.exchange_interval, "large_step_prob": args.large_step,
-             "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains}
+             "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains,
+             "pixel_filter": args.pixel_filter}
     if args.write_levels:
         given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}

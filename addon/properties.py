@@ -75,6 +75,17 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
         name="Max Bounces", default=12, min=0, soft_max=64, max=1024,
         description="Bounces allowed on a path, with Cycles' meaning (B bounces: up to B+1 "
                     "scatterings). Fewer are faster and darker; indirect light needs several")
+    pixel_filter: EnumProperty(
+        name="Pixel Filter",
+        items=[('SPLAT', "Splat", "Add each sample into every pixel its filter footprint covers, "
+                "weighted by the filter: the same expected image as Cycles with about half "
+                "the noise per pixel"),
+               ('IMPORTANCE', "Importance Sampled", "Cycles' own method: each sample lands in "
+                "the one pixel it was drawn for, its offset drawn from the filter, so the "
+                "noise matches Cycles' sample for sample")],
+        default='SPLAT',
+        description="How samples reach pixels. The filter's shape and width are Cycles' "
+                    "(Film > Pixel Filter: Blackman-Harris, Filter Size)")
 
     # Metropolis (PSSMLT, REMLT)
     levels: IntProperty(

@@ -19,6 +19,7 @@ def scene_settings(props, frame: int = 0) -> dict:
     values["time"] = _plain(props.time_limit) if props.halt in {'TIME', 'BOTH'} else None
     if props.use_cycles_bounces:
         values["max_bounces"] = None  # the exporter reads Cycles' max_bounces
+    values["pixel_filter"] = props.pixel_filter.lower()
     if props.use_animated_seed:
         values["seed"] += frame
     return values

@@ -73,6 +73,7 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         col = layout.column(align=True)
         col.prop(props, "seed")
         col.prop(props, "use_animated_seed")
+        layout.prop(props, "pixel_filter")
 
 
 class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):

@@ -5,6 +5,9 @@ that mean; Tempera's snapshot carries its own per-pixel variance. Two criteria:
 - the per-channel image mean agrees within 1.5%;
 - the excess squared error, normalised by its own standard error (tempera.metrics), is
   within 5 standard errors: the per-pixel errors are what the two renders' noise predicts.
+Tempera renders with its default splatting film, whose neighbouring pixels share samples:
+both standard errors include the correlation that adds (Snapshot.correlation), so the
+tolerances still follow from the noise.
 """
 from pathlib import Path
 
@@ -14,7 +17,7 @@ import pytest
 
 from addon.export.render_depsgraph import export_for_render
 from tempera.image_io import read_exr
-from tempera.metrics import compare
+from tempera.metrics import compare, sum_variance
 from tempera.renderer import Renderer, RenderSettings
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
@@ -54,10 +57,10 @@ def test_pt_matches_cycles(name):
     assert snap.image.shape[:2] == ref.shape[:2]
     # The mean criterion must have power: the tolerance at least two standard errors.
     pixels = ref.shape[0] * ref.shape[1]
-    mean_se = np.sqrt((snap.variance.sum(axis=(0, 1)) + ref_var.sum(axis=(0, 1)))) / pixels
+    mean_se = np.sqrt(sum_variance(snap.variance, snap.correlation) + ref_var.sum(axis=(0, 1))) / pixels
     assert np.all(mean_se < MEAN_TOLERANCE / 2 * ref.mean(axis=(0, 1))), (name, mean_se)
     assert np.isfinite(snap.image).all()
-    c = compare(snap.image, snap.variance, ref, ref_var)
+    c = compare(snap.image, snap.variance, ref, ref_var, snap.correlation)
     report = (f"{name}: mean ratio {np.round(c.mean_ratio, 4)}, excess-error z {c.excess_error_z:.2f}, "
               f"MSE/expected {c.mse_over_expected:.3f}")
     print(report)
@@ -69,18 +72,18 @@ def test_criteria_detect_real_differences():
     """The two criteria must fail on renders that are wrong in the ways bugs make them wrong."""
     ref, ref_var = load_reference("cornell_area")
     snap = render_tempera("cornell_area", spp=64)
-    good = compare(snap.image, snap.variance, ref, ref_var)
+    good = compare(snap.image, snap.variance, ref, ref_var, snap.correlation)
     assert abs(good.excess_error_z) < Z_LIMIT
     # 3% too bright everywhere: the mean criterion fails.
-    brighter = compare(snap.image * 1.03, snap.variance, ref, ref_var)
+    brighter = compare(snap.image * 1.03, snap.variance, ref, ref_var, snap.correlation)
     assert np.all(brighter.mean_ratio > 1 + MEAN_TOLERANCE)
     # A one-pixel shift (a camera or filter convention error): the mean barely moves,
     # the excess-error criterion fails.
     shifted = np.roll(snap.image, 1, axis=1)
-    moved = compare(shifted, snap.variance, ref, ref_var)
+    moved = compare(shifted, snap.variance, ref, ref_var, snap.correlation)
     assert np.all(np.abs(moved.mean_ratio - 1) < MEAN_TOLERANCE)
     assert moved.excess_error_z > Z_LIMIT
     # A wrong lobe in one region (10% darker on a quarter of the image).
     local = snap.image.copy()
     local[: local.shape[0] // 2, : local.shape[1] // 2] *= 0.9
-    assert compare(local, snap.variance, ref, ref_var).excess_error_z > Z_LIMIT
+    assert compare(local, snap.variance, ref, ref_var, snap.correlation).excess_error_z > Z_LIMIT

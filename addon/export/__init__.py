@@ -69,6 +69,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         lights=lights,
         world=export_world(depsgraph.scene_eval.world, log),
         max_bounces=_max_bounces(scene),
+        filter_width=_filter_width(scene, log),
         warnings=log.messages,
     )
 
@@ -79,6 +80,18 @@ def _instance_name(inst) -> str:
     if inst.is_instance and parent is not None and parent.name != ob.name:
         return f"{parent.name}/{ob.name}"
     return ob.name
+
+
+def _filter_width(scene, log) -> float:
+    """Cycles' Film > Pixel Filter: Blackman-Harris of filter_width pixels is Tempera's."""
+    cycles = getattr(scene, 'cycles', None)
+    if cycles is None:
+        return 1.5
+    kind = getattr(cycles, 'pixel_filter_type', 'BLACKMAN_HARRIS')
+    if kind != 'BLACKMAN_HARRIS':
+        log.add(f"scene '{scene.name}': the {kind.replace('_', '-').title()} pixel filter is not "
+                f"supported; Blackman-Harris of the same filter size is used instead")
+    return float(cycles.filter_width)
 
 
 def _max_bounces(scene) -> int:

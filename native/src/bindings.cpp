@@ -190,17 +190,16 @@ NB_MODULE(_core, m) {
                      },
                      nb::rv_policy::reference_internal)
         // The film's sums (film.h), views into the live film: per group, sum of w L and
-        // of w; over both groups, sum of (w L)^2, of w^2 L and of w^2; samples per grid cell.
+        // of w; samples per grid cell and group; the one-pixel filter's sum of L^2.
         .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, true, true); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.weight_sum(), f, true, false); },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_sq(), f, false, true); },
-                     nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum_wx", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_wx(), f, false, true); },
-                     nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum_w2", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum_w2(), f, false, false); },
-                     nb::rv_policy::reference_internal)
+        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) -> nb::object {
+                         Film& f = t.tracer->film();
+                         if (f.splats()) return nb::none();
+                         return nb::cast(film_view(f.sum_sq(), f, false, true), nb::rv_policy::reference_internal, nb::find(&t));
+                     })
         .def_prop_ro("film_count", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.count(), f, true, false, true); },
                      nb::rv_policy::reference_internal)
         // (groups, H, W): each pixel's expected sum of weights, computed from the counts.

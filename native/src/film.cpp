@@ -75,9 +75,7 @@ Film::Film(int width, int height, float filter_width, bool splat)
     sum_.assign(kGroups * 3 * pixels(), 0.0);
     weight_.assign(kGroups * pixels(), 0.0);
     count_.assign(kGroups * cells(), 0.0);
-    sum_sq_.assign(3 * pixels(), 0.0);
-    sum_wx_.assign(3 * pixels(), 0.0);
-    sum_w2_.assign(pixels(), 0.0);
+    sum_sq_.assign(splat ? 0 : 3 * pixels(), 0.0);
 }
 
 std::vector<double> Film::expected_weight() const {
@@ -101,7 +99,7 @@ std::vector<double> Film::expected_weight() const {
 }
 
 void Film::clear() {
-    for (auto* v : {&sum_, &weight_, &count_, &sum_sq_, &sum_wx_, &sum_w2_})
+    for (auto* v : {&sum_, &weight_, &count_, &sum_sq_})
         std::fill(v->begin(), v->end(), 0.0);
 }
 

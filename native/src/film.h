@@ -79,18 +79,19 @@ class PixelFilter {
     std::vector<float> inverse_cdf_, table_, cell_weight_;
 };
 
-// The path tracer's film. Samples come in two groups (a sample's pass through the grid,
-// odd or even), each with its own random positions, so that each group's estimate is
-// independent of the other's: snapshot() uses one group's estimate as the control-variate
-// coefficient of the other's weight sum, which keeps the image unbiased while removing
-// most of the noise the random weight sums bring (docs/ALGORITHM.md, "The film").
-// Per image pixel, in float64: per group, sum of X = w L and sum of w; over both, sum of
-// X^2, of w X and of w^2 (the variance); per cell of the sample grid and group, the number
-// of samples, from which expected_weight() gives each pixel's expected sum of weights D.
-// With the one-pixel filter the grid is the image, w = 1 and D is the sample count.
+// The path tracer's film. Samples come in kGroups groups (a sample's pass through the grid,
+// modulo kGroups), each with its own random positions, so that the groups' estimates are
+// independent: tempera.film uses them for an unbiased control variate that cancels the
+// noise of the random weight sums, and for the variance by batch means (splatting shares
+// each sample among neighbouring pixels, so per-pixel sums of squares no longer give it).
+// Per image pixel and group, in float64: sum of X = w L and sum of w; per cell of the
+// sample grid and group, the number of samples, from which expected_weight() gives each
+// pixel's expected sum of weights D. With the one-pixel filter the grid is the image,
+// w = 1, D is the sample count, and a sum of L^2 gives the plain sample variance.
+// docs/ALGORITHM.md, "The film", derives all of it.
 class Film {
   public:
-    static constexpr int kGroups = 2;
+    static constexpr int kGroups = 4;
     Film(int width, int height, float filter_width, bool splat);
 
     // A sample with its radiance: film_x/film_y when splatting, pixel otherwise.
@@ -98,6 +99,8 @@ class Film {
         if (!splat_) {
             count_[size_t(group) * cells() + size_t(s.pixel)] += 1.0;
             accumulate(s.pixel, group, value, 1.f);
+            double* q = &sum_sq_[3 * size_t(s.pixel)];
+            for (int c = 0; c < 3; ++c) q[c] += double(value[c]) * value[c];
             return;
         }
         int cx = cell(s.film_x, grid_width_), cy = cell(s.film_y, grid_height_);
@@ -120,10 +123,9 @@ class Film {
     size_t cells() const { return size_t(grid_width_) * grid_height_; }
     const std::vector<double>& sum() const { return sum_; }             // (groups, H, W, 3)
     const std::vector<double>& weight_sum() const { return weight_; }   // (groups, H, W)
-    const std::vector<double>& sum_sq() const { return sum_sq_; }       // (H, W, 3)
-    const std::vector<double>& sum_wx() const { return sum_wx_; }       // (H, W, 3)
-    const std::vector<double>& sum_w2() const { return sum_w2_; }       // (H, W)
     const std::vector<double>& count() const { return count_; }         // (groups, grid H, W)
+    // One-pixel filter only: sum of L^2 per pixel, (H, W, 3); empty when splatting.
+    const std::vector<double>& sum_sq() const { return sum_sq_; }
     // D per group and pixel, (groups, H, W): the sum over cells of count x cell weight,
     // computed when called.
     std::vector<double> expected_weight() const;
@@ -131,17 +133,10 @@ class Film {
 
   private:
     void accumulate(int pixel, int group, const Vec3& v, float w) {
-        double* s = &sum_[3 * (size_t(group) * pixels() + size_t(pixel))];
-        double* q = &sum_sq_[3 * size_t(pixel)];
-        double* r = &sum_wx_[3 * size_t(pixel)];
-        for (int c = 0; c < 3; ++c) {
-            double x = double(w) * v[c];
-            s[c] += x;
-            q[c] += x * x;
-            r[c] += double(w) * x;
-        }
-        weight_[size_t(group) * pixels() + size_t(pixel)] += w;
-        sum_w2_[size_t(pixel)] += double(w) * w;
+        size_t i = size_t(group) * pixels() + size_t(pixel);
+        double* s = &sum_[3 * i];
+        for (int c = 0; c < 3; ++c) s[c] += double(w) * v[c];
+        weight_[i] += w;
     }
     int cell(float f, int cells) const {
         return std::min(std::max(int(std::floor(f)) + filter_.margin(), 0), cells - 1);
@@ -151,7 +146,7 @@ class Film {
     PixelFilter filter_;
     bool splat_;
     int grid_width_, grid_height_;
-    std::vector<double> sum_, weight_, count_, sum_sq_, sum_wx_, sum_w2_;
+    std::vector<double> sum_, weight_, count_, sum_sq_;
 };
 
 }  // namespace tempera

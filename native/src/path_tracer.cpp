@@ -27,7 +27,7 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
     Rng& rng = rngs_[slot];
     rng.seed(hash_key(seed_, uint64_t(s)), 0);
     int64_t cell = s % cells_, pass = s / cells_;
-    group_[slot] = int8_t(pass & 1);
+    group_[slot] = int8_t(pass % Film::kGroups);
     int m = film_.margin();
     int x = int(cell % film_.grid_width()) - m, y = int(cell / film_.grid_width()) - m;
     // The dimension layout: the position in the cell, then the filter offset.
@@ -57,8 +57,8 @@ void PathTracer::cell_position(int64_t cell, int64_t pass, float& ux, float& uy)
     // so a pixel's sum of weights stays close to its expectation (docs/ALGORITHM.md,
     // "The film").
     constexpr double kPhi2 = 1.32471795724474602596;  // the plastic number
-    Rng shift(hash_key(seed_, uint64_t(cell), kCellShiftTag + uint64_t(pass & 1)), 0);
-    double k = double(pass >> 1);
+    Rng shift(hash_key(seed_, uint64_t(cell), kCellShiftTag + uint64_t(pass % Film::kGroups)), 0);
+    double k = double(pass / Film::kGroups);
     double sx = shift.uniform_double() + k / kPhi2;
     double sy = shift.uniform_double() + k / (kPhi2 * kPhi2);
     ux = std::min(float(sx - std::floor(sx)), 0x1.fffffep-1f);

@@ -39,11 +39,48 @@ class Comparison:
     mse_over_expected: float    # sum (a - r)^2 / sum (var_a + var_r); 1 when unbiased
 
 
-def excess_error_z(a, var_a, r, var_r) -> tuple[float, float]:
+def neighbour_products(v, correlation) -> np.ndarray:
+    """Pixel by pixel, sum over the kernel's offsets l != 0 of c(l) v[i] v[i + l]
+    (c: `correlation`, offset 0 in its middle; pixels beyond the edge count 0). v: (H, W, C)."""
+    v = np.asarray(v, np.float64)
+    h, w = v.shape[:2]
+    reach = correlation.shape[0] // 2
+    out = np.zeros_like(v)
+    for dy in range(-reach, reach + 1):
+        for dx in range(-reach, reach + 1):
+            c = correlation[dy + reach, dx + reach]
+            if (dx, dy) == (0, 0) or c == 0:
+                continue
+            ys, yd = slice(max(dy, 0), h + min(dy, 0)), slice(max(-dy, 0), h + min(-dy, 0))
+            xs, xd = slice(max(dx, 0), w + min(dx, 0)), slice(max(-dx, 0), w + min(-dx, 0))
+            out[yd, xd] += c * v[yd, xd] * v[ys, xs]
+    return out
+
+
+def sum_variance(variance, correlation=None) -> np.ndarray:
+    """Per channel, the variance of the sum over pixels of an estimate whose pixels have
+    these variances and correlate by offset as `correlation` says (None: independently):
+    sum_i v_i + sum_i sum_(l != 0) rho(l) sqrt(v_i v_(i+l))."""
+    v = np.asarray(variance, np.float64)
+    total = v.sum(axis=(0, 1))
+    if correlation is not None and correlation.size > 1:
+        sd = np.sqrt(np.maximum(v, 0.0))
+        total = total + neighbour_products(sd, correlation).sum(axis=(0, 1))
+    return total
+
+
+def excess_error_z(a, var_a, r, var_r, correlation=None) -> tuple[float, float]:
+    """correlation: how render a's pixel errors correlate by offset (a splatting film's,
+    Snapshot.correlation); the reference's pixels are independent."""
     d2 = (np.asarray(a, np.float64) - r) ** 2
     expected = np.asarray(var_a, np.float64) + var_r
     t = (d2 - expected).ravel()
-    scale = np.sqrt(np.sum(t * t))
+    # Var(sum t): the diagonal from the data; when a's pixels correlate, the covariances
+    # of squared Gaussian errors too, Cov(e_i^2, e_j^2) = 2 rho_ij^2 va_i va_j.
+    variance = np.sum(t * t)
+    if correlation is not None and correlation.size > 1:
+        variance += 2.0 * neighbour_products(var_a, correlation ** 2).sum()
+    scale = np.sqrt(variance)
     z = float(t.sum() / scale) if scale > 0 else 0.0
     ratio = float(d2.sum() / expected.sum()) if expected.sum() > 0 else float("inf") * (d2.sum() > 0)
     return z, ratio
@@ -250,10 +287,10 @@ def image_errors(a, r, var_a=None, var_r=None, flip: bool = True) -> ImageErrors
     )
 
 
-def compare(a, var_a, r, var_r) -> Comparison:
+def compare(a, var_a, r, var_r, correlation=None) -> Comparison:
     a, r = np.asarray(a, np.float64)[..., :3], np.asarray(r, np.float64)[..., :3]
     ref_mean = r.mean(axis=(0, 1))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(ref_mean > 0, a.mean(axis=(0, 1)) / ref_mean, np.nan)
-    z, over = excess_error_z(a, var_a[..., :3], r, var_r[..., :3])
+    z, over = excess_error_z(a, var_a[..., :3], r, var_r[..., :3], correlation)
     return Comparison(ratio, relative_mse(a, r), z, over)

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import _core
 from . import mlt
+from .film import film_mean, film_variance, pixel_correlation
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
@@ -82,6 +83,9 @@ class Snapshot:
     image: np.ndarray      # (H, W, 4) float32 RGBA, row 0 at the top
     variance: np.ndarray   # (H, W, 3) float32 variance of each pixel's mean
     samples: int           # paths recorded
+    # The correlation of neighbouring pixels' estimates by offset (tempera.film.
+    # pixel_correlation); None: pixels are independent (or, Metropolis, not known).
+    correlation: np.ndarray | None = None
 
 
 class Renderer:
@@ -185,22 +189,26 @@ class Renderer:
         if self.is_mlt:
             return self._mlt_snapshot()
         # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
-        names = ("film_sum", "film_weight_sum", "film_expected_weight", "film_sum_sq",
-                 "film_sum_wx", "film_sum_w2")
+        names = ("film_sum", "film_weight_sum", "film_expected_weight")
         sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
+        sum_sq = self.workers[0].film_sum_sq  # the one-pixel filter's
+        sum_sq = None if sum_sq is None else np.array(sum_sq, np.float64)
         samples = int(np.sum(self.workers[0].film_count))
         for worker in self.workers[1:]:
             for total, n in zip(sums, names):
                 total += getattr(worker, n)
+            if sum_sq is not None:
+                sum_sq += worker.film_sum_sq
             samples += int(np.sum(worker.film_count))
-        mean = film_mean(*sums[:3])
-        var = film_variance(mean, *sums)
+        mean = film_mean(*sums)
+        var = film_variance(*sums, sum_sq=sum_sq)
         image = np.empty((h, w, 4), np.float32)
         image[..., :3] = mean
         image[..., 3] = 1.0
         # The guards upstream reject non-finite paths; this keeps the promise absolute.
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-        return Snapshot(image, var.astype(np.float32), samples)
+        correlation = pixel_correlation(self.scene.data.filter_width, self.workers[0].film_splats)
+        return Snapshot(image, var.astype(np.float32), samples, correlation)
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
         """snapshot().image alone, cheap enough to call while rendering (a display refresh).
@@ -297,43 +305,6 @@ class Renderer:
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
-
-
-def film_mean(s, w, d) -> np.ndarray:
-    """Each pixel's estimate (H, W, 3) from the film's per-group sums (src/film.h).
-
-    s: (2, H, W, 3) sums of w L; w: (2, H, W) sums of weights; d: (2, H, W) their
-    expectations given the samples per cell. sum(w L) / D is unbiased (D is not random) but
-    carries the noise of the random weight sum (a flat image would come out noisy); each
-    group's weight-sum error (w_g - d_g) is a control variate with mean 0, and its
-    coefficient, the other group's own estimate, is independent of it, so the correction
-    keeps the estimate unbiased while cancelling that noise to first order
-    (docs/ALGORITHM.md, "The film"). With the one-pixel filter w = d: the plain mean.
-    """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        own = np.where(w[..., None] > 0, s / w[..., None], 0.0)  # each group's ratio estimate
-        cv = own[1] * (w[0] - d[0])[..., None] + own[0] * (w[1] - d[1])[..., None]
-        total = (d[0] + d[1])[..., None]
-        return np.where(total > 0, (s[0] + s[1] - cv) / total, 0.0)
-
-
-def film_variance(mean, s, w, d, q, r, t) -> np.ndarray:
-    """The variance of film_mean's estimate, (H, W, 3).
-
-    Samples are independent; given its position, a sample's X = w L has mean w x mean
-    (the image locally flat over a footprint) and the control variate has removed the
-    weights' own noise, so sum (X - w mean)^2 = q - 2 mean r + mean^2 t (q = sum X^2,
-    r = sum w X, t = sum w^2), over D^2, estimates the variance; dividing by
-    1 - t / (sum w)^2 corrects for the mean estimated from the same samples (n / (n - 1)
-    with the one-pixel filter, where this is the plain sample variance of the mean).
-    """
-    dd = d[0] + d[1]
-    ww = w[0] + w[1]
-    resid = np.maximum(q - 2.0 * mean * r + mean * mean * t[..., None], 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dof = 1.0 - t / (ww * ww)
-        ok = (dd > 0) & (dof > 1e-9)
-        return np.where(ok[..., None], resid / (dof * dd * dd)[..., None], 0.0)
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:
