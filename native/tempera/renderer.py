@@ -15,11 +15,13 @@ import numpy as np
 
 from . import _core
 from . import mlt
+from .film import film_mean, film_variance, pixel_correlation
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
 ALGORITHMS = ("pt", "pssmlt", "remlt")
 AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
+PIXEL_FILTERS = ("splat", "importance")
 
 
 @dataclass
@@ -31,6 +33,9 @@ class RenderSettings:
     threads: int = 0                # 0: one per core
     max_bounces: int | None = None  # None: the scene's (Cycles' max_bounces meaning)
     batch: int = 4096               # paths in flight per worker
+    # 'splat': each sample adds into every pixel of its filter footprint (lower noise);
+    # 'importance': Cycles' importance-sampled filter, one pixel per sample (its noise).
+    pixel_filter: str = "splat"
     # Metropolis (pssmlt, remlt); see tempera/mlt.py for the defaults' reasons.
     # For them, spp counts paths per pixel: the bootstrap's and the proposals' of all levels.
     levels: int = 4                 # remlt: K, the ladder's levels
@@ -63,6 +68,9 @@ class RenderSettings:
             raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
         if self.batch <= 0:
             raise SceneError("batch must be positive")
+        if self.pixel_filter not in PIXEL_FILTERS:
+            raise SceneError(f"unknown pixel filter '{self.pixel_filter}' "
+                             f"(choose from {', '.join(PIXEL_FILTERS)})")
         mlt.validate(self)
 
     @property
@@ -75,6 +83,9 @@ class Snapshot:
     image: np.ndarray      # (H, W, 4) float32 RGBA, row 0 at the top
     variance: np.ndarray   # (H, W, 3) float32 variance of each pixel's mean
     samples: int           # paths recorded
+    # The correlation of neighbouring pixels' estimates by offset (tempera.film.
+    # pixel_correlation); None: pixels are independent (or, Metropolis, not known).
+    correlation: np.ndarray | None = None
 
 
 class Renderer:
@@ -85,7 +96,7 @@ class Renderer:
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
         self.settings = settings
-        self.scene = NativeScene(data)
+        self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
@@ -177,24 +188,27 @@ class Renderer:
         h, w = self.scene.height, self.scene.width
         if self.is_mlt:
             return self._mlt_snapshot()
-        total = np.zeros((h, w, 3))
-        total_sq = np.zeros((h, w, 3))
-        count = np.zeros((h, w))
-        for worker in self.workers:
-            total += worker.film_sum
-            total_sq += worker.film_sum_sq
-            count += worker.film_count
-        n = np.maximum(count, 1.0)[..., None]
-        mean = total / n
-        # Variance of the mean: the sample variance over n, 0 where a pixel has < 2 samples.
-        var = np.maximum(total_sq / n - mean * mean, 0.0) / np.maximum(n - 1.0, 1.0)
-        var[count < 2] = 0.0
+        # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
+        names = ("film_sum", "film_weight_sum", "film_expected_weight")
+        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
+        sum_sq = self.workers[0].film_sum_sq  # the one-pixel filter's
+        sum_sq = None if sum_sq is None else np.array(sum_sq, np.float64)
+        samples = int(np.sum(self.workers[0].film_count))
+        for worker in self.workers[1:]:
+            for total, n in zip(sums, names):
+                total += getattr(worker, n)
+            if sum_sq is not None:
+                sum_sq += worker.film_sum_sq
+            samples += int(np.sum(worker.film_count))
+        mean = film_mean(*sums)
+        var = film_variance(*sums, sum_sq=sum_sq)
         image = np.empty((h, w, 4), np.float32)
         image[..., :3] = mean
         image[..., 3] = 1.0
         # The guards upstream reject non-finite paths; this keeps the promise absolute.
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-        return Snapshot(image, var.astype(np.float32), int(count.sum()))
+        correlation = pixel_correlation(self.scene.data.filter_width, self.workers[0].film_splats)
+        return Snapshot(image, var.astype(np.float32), samples, correlation)
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
         """snapshot().image alone, cheap enough to call while rendering (a display refresh).
@@ -208,13 +222,12 @@ class Renderer:
             out[...] = self.snapshot().image
             return out
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
-        total = np.array(self.workers[0].film_sum)
-        count = np.array(self.workers[0].film_count)
+        names = ("film_sum", "film_weight_sum", "film_expected_weight")
+        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
         for worker in self.workers[1:]:
-            total += worker.film_sum
-            count += worker.film_count
-        np.maximum(count, 1.0, out=count)
-        np.divide(total, count[..., None], out=out[..., :3], casting="unsafe")
+            for total, n in zip(sums, names):
+                total += getattr(worker, n)
+        out[..., :3] = film_mean(*sums)
         out[..., 3] = 1.0
         if not np.isfinite(out).all():
             np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -255,7 +268,8 @@ class Renderer:
             fractions.append(mlt.progress(self.workers))
         elif s.spp is not None:
             done = sum(w.stats()["paths"] for w in self.workers)
-            fractions.append(done / (s.spp * self.scene.width * self.scene.height))
+            cells = self.workers[0].film_count[0].size  # the sample grid, margin included
+            fractions.append(done / (s.spp * cells))
         return float(min(1.0, max(fractions)))
 
     def stats(self) -> dict:
@@ -267,6 +281,8 @@ class Renderer:
         elapsed = max(self.elapsed, 1e-9)
         traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
+        if not self.is_mlt:  # samples per cell of the sample grid (the margin's too)
+            pixels = self.workers[0].film_count[0].size
         extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
         return {
             **extra,
