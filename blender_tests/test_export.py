@@ -584,10 +584,29 @@ def test_camera_transform_resolution_and_clipping(scene, export):
     assert (c.clip_start, c.clip_end) == pytest.approx((0.5, 250.0))
 
 
-def test_orthographic_camera_is_an_error(scene, export):
-    add_camera("Flat").data.type = 'ORTHO'
-    with pytest.raises(SceneError, match="camera 'Flat'"):
+def test_unsupported_panorama_is_an_error(scene, export):
+    cam = add_camera("Cube").data
+    cam.type, cam.panorama_type = 'PANO', 'EQUIANGULAR_CUBEMAP_FACE'
+    with pytest.raises(SceneError, match="camera 'Cube': the equiangular cubemap face panorama"):
         export()
+
+
+def test_orthographic_camera_and_depth_of_field(scene, export):
+    ob = add_camera("Flat")
+    cam = ob.data
+    cam.type, cam.ortho_scale = 'ORTHO', 4.0
+    scene.render.resolution_x, scene.render.resolution_y = 200, 100
+    c = export().camera
+    assert c.projection == 'ORTHOGRAPHIC' and (c.half_width, c.half_height) == pytest.approx((2, 1))
+    cam.dof.use_dof, cam.dof.aperture_fstop = True, 2.0
+    target = add_mesh("Target")
+    target.location = (0, 0, -7)         # the camera looks along -Z from the origin
+    cam.dof.focus_object = target
+    c = export().camera
+    assert c.aperture_radius == pytest.approx(1 / 4) and c.focus_distance == pytest.approx(7)
+    cam.type = 'PERSP'
+    c = export().camera                  # Cycles: focal length in metres / (2 f-stop)
+    assert c.aperture_radius == pytest.approx(0.050 / 4)
 
 
 def test_no_camera_is_reported_by_validate(scene):

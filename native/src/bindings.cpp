@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "camera_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
 #include "path_tracer.h"
@@ -34,14 +35,13 @@ struct PyScene {
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
-            In<float> light_powers, In<float> camera, int width, int height, In<float> world,
+            In<float> light_powers, const Camera& camera, In<float> world,
             int max_bounces)
         : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
-        require_size(camera, 16, "camera");
         require_size(world, 3, "world");
         if (lobes.size() % kLobeRecord || materials.size() % kMaterialRecord ||
             lights.size() % kLightRecord)
@@ -57,24 +57,13 @@ struct PyScene {
         for (size_t i = 0; i < T; ++i)
             if (material_ids.data()[i] < 0 || size_t(material_ids.data()[i]) >= num_materials)
                 throw std::invalid_argument("a triangle indexes a material that does not exist");
-        if (width <= 0 || height <= 0) throw std::invalid_argument("the resolution is empty");
+        camera.validate();
         scene.positions = positions.data();
         scene.triangles = tri;
         scene.normals = normals.data();
         scene.material_ids = material_ids.data();
         scene.num_triangles = int(T);
-        const float* c = camera.data();
-        Camera& cam = scene.camera;
-        cam.position = load3(c);
-        cam.right = load3(c + 3);
-        cam.up = load3(c + 6);
-        cam.back = load3(c + 9);
-        cam.half_width = c[12];
-        cam.half_height = c[13];
-        cam.shift_x = c[14];
-        cam.shift_y = c[15];
-        cam.width = width;
-        cam.height = height;
+        scene.camera = camera;
         scene.world = load3(world.data());
         scene.max_bounces = max_bounces;
         scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
@@ -112,6 +101,7 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
 
 NB_MODULE(_core, m) {
     m.doc() = "Tempera's native core: scene, path evaluation and integrators.";
+    bind_camera(m);
 
     m.def("check_geometry",
           [](In<float> positions, In<int32_t> triangles,
@@ -138,10 +128,10 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, In<float>, int, int, In<float>, int>(),
+                      In<float>, const Camera&, In<float>, int>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
-             nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
+             nb::arg("camera"), nb::arg("world"),
              nb::arg("max_bounces"))
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })

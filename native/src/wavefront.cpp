@@ -36,8 +36,23 @@ bool Wavefront::begin_path(int slot) {
     ps.radiance = Vec3(0.f);
     ps.depth = 0;
     ps.bsdf_pdf = 0.f;
-    Vec3 d = scene_.camera.direction(ps.camera.film_x, ps.camera.film_y);
-    push_ray(slot, scene_.camera.origin(d), d);
+    const Camera& cam = scene_.camera;
+    float lens_u = 0.5f, lens_v = 0.5f;
+    if (cam.has_lens()) {
+        lens_u = source_.sample(slot, kDimLensU);
+        lens_v = source_.sample(slot, kDimLensV);
+    }
+    CameraRay ray;
+    if (!cam.generate(ps.camera.film_x, ps.camera.film_y, lens_u, lens_v, ray)) {
+        // No ray here (outside a fisheye's circle): the sample is black. It still goes
+        // through the wavefront, with zero throughput, so that it is counted like any other.
+        ps.beta = Vec3(0.f);
+        ray.origin = cam.position;
+        ray.direction = -cam.back;
+        ray.t_max = 0.f;
+    }
+    ps.clip = ray.t_max;
+    push_ray(slot, ray.origin, ray.direction);
     return true;
 }
 
@@ -59,11 +74,19 @@ int Wavefront::start(const int32_t* order) {
 
 void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     PathState& ps = paths_[slot];
+    if (ps.depth == 0 && is_black(ps.beta)) {  // a camera sample without a ray
+        finished_.push_back(slot);
+        return;
+    }
     SurfaceHit hit;
     float t_max = std::numeric_limits<float>::infinity();
     if (tri >= 0) {
         hit = reconstruct_hit(scene_, tri, o, d);
         t_max = hit.t;
+    }
+    if (ps.depth == 0 && !(t_max <= ps.clip)) {  // beyond clip_end the camera sees the world
+        tri = -1;
+        t_max = ps.clip;
     }
     if (scene_.has_lamps())
         ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,

@@ -21,7 +21,8 @@
 namespace tempera {
 
 enum SampleDim : int {
-    kDimPixelX = 0, kDimPixelY = 1, kDimFilterX = 2, kDimFilterY = 3,  // 4, 5: lens (reserved)
+    kDimPixelX = 0, kDimPixelY = 1, kDimFilterX = 2, kDimFilterY = 3,
+    kDimLensU = 4, kDimLensV = 5,  // read only by a camera with an aperture
     kDimsCamera = 6,
     // Per bounce, from kDimsCamera + bounce * kDimsPerBounce:
     kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
@@ -78,6 +79,7 @@ class Wavefront {
         Vec3 beta, radiance;
         int depth = 0;        // scattering events so far
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
+        float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);

@@ -4,6 +4,8 @@ Both use the same arrays, so a triangle's index is its embree primitive id.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from . import _core
@@ -44,17 +46,24 @@ def pack_materials(materials) -> tuple[np.ndarray, np.ndarray]:
     return lobe_arr, mat_arr
 
 
-def camera_record(cam) -> np.ndarray:
+def camera_record(cam) -> "_core.Camera":
+    """The core's camera record (native/src/camera.h), filled by name from a tempera.Camera."""
     m = np.asarray(cam.to_world, np.float64)
     basis = m[:3, :3]
     # Orthonormalise: scale on a camera object must not skew the view.
     right = basis[:, 0] / np.linalg.norm(basis[:, 0])
     up = basis[:, 1] - right * np.dot(basis[:, 1], right)
     up /= np.linalg.norm(up)
-    back = np.cross(right, up)
-    rec = np.zeros(16, np.float32)
-    rec[0:3], rec[3:6], rec[6:9], rec[9:12] = m[:3, 3], right, up, back
-    rec[12:16] = cam.half_width, cam.half_height, cam.shift_x, cam.shift_y
+    rec = _core.Camera()
+    rec.position, rec.right, rec.up, rec.back = m[:3, 3], right, up, np.cross(right, up)
+    try:
+        rec.projection = _core.Projection.__members__[cam.projection]
+    except KeyError:
+        raise SceneError(f"camera '{cam.name}': unknown projection '{cam.projection}'") from None
+    # Every other field of tempera.Camera has the same name in the record.
+    for f in dataclasses.fields(cam):
+        if f.name not in ("to_world", "name", "projection"):
+            setattr(rec, f.name, getattr(cam, f.name))
     return rec
 
 
@@ -84,8 +93,7 @@ class NativeScene:
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
-            camera=camera_record(cam), width=int(cam.width), height=int(cam.height),
-            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))
+            camera=camera_record(cam), world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))
         self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
             mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)

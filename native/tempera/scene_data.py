@@ -34,6 +34,26 @@ class Camera:
     clip_start: float = 1e-4
     clip_end: float = 1e30
     name: str = "Camera"
+    # 'PERSPECTIVE' | 'ORTHOGRAPHIC' (half_width/half_height then in scene units) |
+    # 'EQUIRECTANGULAR' | 'FISHEYE_EQUIDISTANT' | 'FISHEYE_EQUISOLID' | 'MIRRORBALL'
+    # (the image maps to [0, 1]^2 plus the shift; see native/src/camera.h).
+    projection: str = "PERSPECTIVE"
+    # Depth of field, as Cycles defines it: aperture radius in scene units (0: pinhole),
+    # focus distance along the view axis, polygonal aperture (blades < 3: a disk).
+    aperture_radius: float = 0.0
+    focus_distance: float = 10.0
+    aperture_ratio: float = 1.0
+    blades: int = 0
+    blade_rotation: float = 0.0
+    # Panoramic cameras (radians; the fisheye lens and the fitted sensor in millimetres).
+    longitude_min: float = -np.pi
+    longitude_max: float = np.pi
+    latitude_min: float = -np.pi / 2
+    latitude_max: float = np.pi / 2
+    fisheye_fov: float = np.pi
+    fisheye_lens: float = 10.5
+    sensor_width: float = 36.0
+    sensor_height: float = 24.0
 
 
 @dataclass
@@ -112,6 +132,12 @@ class SceneData:
             raise SceneError(f"camera '{cam.name}': resolution {cam.width}x{cam.height} is empty")
         if not (np.isfinite(cam.to_world).all() and cam.half_width > 0 and cam.half_height > 0):
             raise SceneError(f"camera '{cam.name}': transform or field of view is not finite")
+        if not (0 <= cam.clip_start < cam.clip_end):
+            raise SceneError(f"camera '{cam.name}': clip end ({cam.clip_end}) must lie beyond "
+                             f"clip start ({cam.clip_start})")
+        if cam.aperture_radius > 0 and not (cam.focus_distance > 0 and cam.aperture_ratio > 0):
+            raise SceneError(f"camera '{cam.name}': depth of field needs a positive focus "
+                             f"distance and aperture ratio")
         self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
         self.triangles = np.ascontiguousarray(self.triangles, np.int32).reshape(-1, 3)
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)
