@@ -8,6 +8,7 @@
 #include <string>
 
 #include "camera_bindings.h"
+#include "world_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
 #include "path_tracer.h"
@@ -30,19 +31,19 @@ void require_size(const In<T>& a, size_t n, const char* what) {
 // The scene plus the numpy arrays it borrows, which this object keeps alive.
 struct PyScene {
     Scene scene;
-    In<float> positions, normals;
+    In<float> positions, normals, world_map;
     In<int32_t> triangles, material_ids;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
-            In<float> light_powers, const Camera& camera, In<float> world,
-            int max_bounces)
-        : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
+            In<float> light_powers, const Camera& camera, const World& world, In<float> world_map_,
+            int max_bounces, float scene_radius)
+        : positions(positions_), normals(normals_), world_map(world_map_), triangles(triangles_),
+          material_ids(material_ids_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
-        require_size(world, 3, "world");
         if (lobes.size() % kLobeRecord || materials.size() % kMaterialRecord ||
             lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
@@ -64,8 +65,17 @@ struct PyScene {
         scene.material_ids = material_ids.data();
         scene.num_triangles = int(T);
         scene.camera = camera;
-        scene.world = load3(world.data());
+        // The map: (height, width, 4) float32, row 0 at the bottom; empty for a constant world.
+        int map_h = 0, map_w = 0;
+        if (world_map.size() > 0) {
+            if (world_map.ndim() != 3 || world_map.shape(2) != 4)
+                throw std::invalid_argument("world_map must be (height, width, 4) float32");
+            map_h = int(world_map.shape(0));
+            map_w = int(world_map.shape(1));
+        }
+        scene.environment = Environment(world, map_h ? world_map.data() : nullptr, map_w, map_h);
         scene.max_bounces = max_bounces;
+        scene.scene_radius = scene_radius;
         scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
                     int(num_materials), lights.data(), int(num_lights), light_powers.data());
     }
@@ -102,6 +112,7 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
 NB_MODULE(_core, m) {
     m.doc() = "Tempera's native core: scene, path evaluation and integrators.";
     bind_camera(m);
+    bind_world(m);
 
     m.def("check_geometry",
           [](In<float> positions, In<int32_t> triangles,
@@ -128,11 +139,11 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, const Camera&, In<float>, int>(),
+                      In<float>, const Camera&, const World&, In<float>, int, float>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
-             nb::arg("camera"), nb::arg("world"),
-             nb::arg("max_bounces"))
+             nb::arg("camera"), nb::arg("world"), nb::arg("world_map"),
+             nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f)
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",

@@ -1,26 +1,11 @@
 #include "camera_bindings.h"
 
-#include <nanobind/stl/array.h>
-
-#include <array>
-
 #include "camera.h"
+#include "record_bindings.h"
 
 namespace nb = nanobind;
 
 namespace tempera {
-
-namespace {
-
-// A Vec3 field as a read-write property that takes and gives three floats.
-template <Vec3 Camera::*field>
-void vec3_field(nb::class_<Camera>& c, const char* name) {
-    c.def_prop_rw(
-        name, [](const Camera& cam) { const Vec3& v = cam.*field; return std::array<float, 3>{v.x, v.y, v.z}; },
-        [](Camera& cam, const std::array<float, 3>& v) { cam.*field = Vec3(v[0], v[1], v[2]); });
-}
-
-}  // namespace
 
 void bind_camera(nb::module_& m) {
     nb::enum_<Projection>(m, "Projection")
@@ -33,10 +18,10 @@ void bind_camera(nb::module_& m) {
 
     nb::class_<Camera> c(m, "Camera", "The camera record the core renders with (camera.h).");
     c.def(nb::init<>());
-    vec3_field<&Camera::position>(c, "position");
-    vec3_field<&Camera::right>(c, "right");
-    vec3_field<&Camera::up>(c, "up");
-    vec3_field<&Camera::back>(c, "back");
+    vec3_property<Camera, &Camera::position>(c, "position");
+    vec3_property<Camera, &Camera::right>(c, "right");
+    vec3_property<Camera, &Camera::up>(c, "up");
+    vec3_property<Camera, &Camera::back>(c, "back");
     c.def_rw("projection", &Camera::projection)
         .def_rw("width", &Camera::width)
         .def_rw("height", &Camera::height)
@@ -64,9 +49,7 @@ void bind_camera(nb::module_& m) {
              [](const Camera& cam, float fx, float fy, float lu, float lv) -> nb::object {
                  CameraRay ray;
                  if (!cam.generate(fx, fy, lu, lv, ray)) return nb::none();
-                 return nb::make_tuple(std::array<float, 3>{ray.origin.x, ray.origin.y, ray.origin.z},
-                                       std::array<float, 3>{ray.direction.x, ray.direction.y, ray.direction.z},
-                                       ray.t_max);
+                 return nb::make_tuple(to_array(ray.origin), to_array(ray.direction), ray.t_max);
              },
              nb::arg("film_x"), nb::arg("film_y"), nb::arg("lens_u") = 0.5f, nb::arg("lens_v") = 0.5f,
              "(origin, direction, t_max) of the ray through a film position, or None.");

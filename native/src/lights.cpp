@@ -221,7 +221,12 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
     float p_select = scene.light_pmf[index];
     if (!(p_select > 0.f)) return false;
     int num_lamps = int(scene.lamps.size());
-    if (index < num_lamps) {
+    if (scene.environment_is_light && index == n - 1) {
+        if (!scene.environment.sample(u1, u2, out.wi, out.radiance, out.pdf)) return false;
+        out.dist = kInfinity;
+        out.delta = false;
+        out.on_triangle = false;
+    } else if (index < num_lamps) {
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
     } else {
         int e = index - num_lamps;
@@ -246,6 +251,11 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
     }
     out.pdf *= p_select;
     return out.pdf > 0.f && std::isfinite(out.pdf) && is_finite(out.radiance);
+}
+
+float environment_light_pdf(const Scene& scene, const Vec3& wi) {
+    if (!scene.environment_is_light) return 0.f;
+    return scene.environment_pmf() * scene.environment.pdf(wi);
 }
 
 float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, const Vec3& ng) {

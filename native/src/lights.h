@@ -25,6 +25,10 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
 // emissive triangle hit at distance dist, given the triangle's unit normal.
 float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, const Vec3& ng);
 
+// Solid-angle pdf with which sample_light would have produced direction wi towards the
+// environment map (0 when next-event estimation does not sample it).
+float environment_light_pdf(const Scene& scene, const Vec3& wi);
+
 // Emission picked up by a ray (o, d) from every lamp in front of t_max (it passes through
 // lamps). camera_ray selects the camera visibility flag. Each lamp's radiance is weighted
 // by the power heuristic against light sampling unless bsdf_pdf is 0 (a delta bounce or a

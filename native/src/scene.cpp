@@ -102,6 +102,13 @@ void Scene::build(const float* lobe_records, int num_lobes, const float* materia
         emitter_area.push_back(area);
         power.push_back(double(lum) * area * 2.0 * kPi);
     }
+    // The environment map's power, for selection only: its radiance integrated over the
+    // sphere, through the disk that the scene's bounding sphere shows it.
+    environment_is_light = environment.sampled() && environment.visible(kWorldVisibleBounce);
+    if (environment_is_light) {
+        double radius = std::max(double(scene_radius), 1e-3);
+        power.push_back(double(kPi) * radius * radius * environment.luminance_integral());
+    }
     double total = 0;
     for (double p : power) total += p;
     light_cdf.assign(power.size(), 1.0);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 #include "camera.h"
+#include "environment.h"
 #include "math.h"
 
 namespace tempera {
@@ -69,10 +70,12 @@ struct Scene {
     std::vector<Material> materials;
     std::vector<Lamp> lamps;
     Camera camera;
-    Vec3 world;                          // constant background radiance
+    Environment environment;             // what rays see when they leave the scene
     int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
+    float scene_radius = 1;              // bounding sphere: the environment's selection power
 
-    // Light selection over lamps first, then emissive triangles, proportional to power.
+    // Light selection over lamps first, then emissive triangles, then the environment map
+    // (when next-event estimation samples it), proportional to power.
     std::vector<int32_t> emitter_triangles;
     std::vector<float> emitter_area;
     std::vector<double> light_cdf;       // size lamps + emitters, last entry 1
@@ -81,6 +84,9 @@ struct Scene {
 
     int num_lights() const { return int(light_pmf.size()); }
     bool has_lamps() const { return !lamps.empty(); }
+    // Whether the environment is the last entry of the light distribution.
+    bool environment_is_light = false;
+    float environment_pmf() const { return environment_is_light ? light_pmf.back() : 0.f; }
 
     Vec3 vertex(int tri, int corner) const {
         return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));

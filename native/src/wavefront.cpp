@@ -36,6 +36,7 @@ bool Wavefront::begin_path(int slot) {
     ps.radiance = Vec3(0.f);
     ps.depth = 0;
     ps.bsdf_pdf = 0.f;
+    ps.ray_flag = kWorldVisibleCamera;
     const Camera& cam = scene_.camera;
     float lens_u = 0.5f, lens_v = 0.5f;
     if (cam.has_lens()) {
@@ -92,7 +93,13 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
                                                          tri < 0, ps.bsdf_pdf);
     if (tri < 0) {
-        ps.radiance += ps.beta * scene_.world;
+        const Environment& env = scene_.environment;
+        if (env.visible(ps.ray_flag)) {
+            float w = 1.f;
+            if (ps.bsdf_pdf > 0.f && scene_.environment_is_light)
+                w = power_heuristic(ps.bsdf_pdf, environment_light_pdf(scene_, d));
+            ps.radiance += ps.beta * env.radiance(d) * w;
+        }
         finished_.push_back(slot);
         return;
     }
@@ -163,6 +170,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
     ps.depth += 1;
+    ps.ray_flag = kWorldVisibleBounce;
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
     push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);
 }

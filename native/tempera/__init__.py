@@ -2,6 +2,6 @@
 
 Nothing in this package imports bpy: it takes plain arrays (SceneData) and returns images.
 """
-from .scene_data import SceneData, Camera, Light, Material, Lobe, SceneError
+from .scene_data import SceneData, Camera, Light, Material, Lobe, SceneError, World
 
-__all__ = ["SceneData", "Camera", "Light", "Material", "Lobe", "SceneError"]
+__all__ = ["SceneData", "Camera", "Light", "Material", "Lobe", "SceneError", "World"]

@@ -67,6 +67,25 @@ def camera_record(cam) -> "_core.Camera":
     return rec
 
 
+def world_record(world) -> tuple["_core.World", np.ndarray]:
+    """The core's world record (native/src/environment.h) and its map's pixels."""
+    rec = _core.World()
+    rec.color = np.clip(np.asarray(world.color, np.float64), 0, None)
+    rec.map_scale = np.clip(np.asarray(world.strength, np.float64), 0, None)
+    try:
+        rec.projection = _core.EnvironmentProjection.__members__[world.projection]
+        rec.interpolation = _core.TexelInterpolation.__members__[world.interpolation]
+    except KeyError as error:
+        raise SceneError(f"world '{world.name}': unknown setting {error}") from None
+    rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
+    rec.visibility = ((_core.WORLD_VISIBLE_CAMERA if world.visible_camera else 0)
+                      | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
+                      | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)
+                      | (_core.WORLD_VISIBLE_TRANSMISSION if world.visible_transmission else 0))
+    pixels = world.image if world.image is not None else np.zeros((0, 0, 4), np.float32)
+    return rec, np.ascontiguousarray(pixels, np.float32)
+
+
 def scene_radius(data: SceneData) -> float:
     if data.num_triangles == 0:
         return 1.0
@@ -89,18 +108,20 @@ class NativeScene:
         records = light_records(data.lights).reshape(-1, 24).astype(np.float32)
         powers = np.array([light_power(r, radius) for r in records], np.float32)
         cam = data.camera
+        world, world_map = world_record(data.world)
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
-            camera=camera_record(cam), world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))
+            camera=camera_record(cam), world=world, world_map=world_map, max_bounces=int(data.max_bounces),
+            scene_radius=radius)
         self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
             mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
-        self.has_light = self.core.num_lights > 0 or any(c > 0 for c in data.world)
+        self.has_light = self.core.num_lights > 0 or not data.world.is_black()
 
     @property
     def width(self) -> int:

@@ -98,6 +98,27 @@ class Material:
 
 
 @dataclass
+class World:
+    """The background: a constant radiance, or an environment map (Cycles' Environment
+    Texture), whose radiance in direction d is texel(project(to_texture @ (d, 1))) x strength."""
+    color: tuple = (0.0, 0.0, 0.0)        # constant radiance, used when image is None
+    image: np.ndarray | None = None       # (H, W, 4) float32 scene-linear, row 0 at the bottom
+    strength: tuple = (1.0, 1.0, 1.0)     # multiplies the map's texels
+    projection: str = "EQUIRECTANGULAR"   # | 'MIRRORBALL'
+    interpolation: str = "LINEAR"         # | 'CLOSEST'
+    to_texture: np.ndarray = field(default_factory=lambda: np.eye(3, 4))  # (3, 4) affine
+    # Cycles' ray visibility of the world.
+    visible_camera: bool = True
+    visible_diffuse: bool = True
+    visible_glossy: bool = True
+    visible_transmission: bool = True
+    name: str = "World"
+
+    def is_black(self) -> bool:
+        return self.image is None and not any(c > 0 for c in self.color)
+
+
+@dataclass
 class SceneData:
     positions: np.ndarray                     # (V, 3) float32, world space
     triangles: np.ndarray                     # (T, 3) int32 into positions
@@ -106,7 +127,7 @@ class SceneData:
     materials: list                           # [Material]
     camera: Camera | None
     lights: list = field(default_factory=list)  # [Light]
-    world: tuple = (0.0, 0.0, 0.0)            # constant background radiance
+    world: World | tuple = (0.0, 0.0, 0.0)    # a World, or a constant background radiance
     uvs: np.ndarray | None = None             # (T, 3, 2) float32, optional
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
@@ -172,8 +193,18 @@ class SceneData:
             if not (np.isfinite(light.to_world).all() and np.isfinite(light.energy)
                     and np.isfinite(light.color).all()):
                 raise SceneError(f"light '{light.name}' has a value that is NaN or infinite")
-        if not np.isfinite(self.world).all():
-            raise SceneError("the world colour or strength is NaN or infinite")
+        if not isinstance(self.world, World):
+            self.world = World(color=tuple(float(c) for c in self.world))
+        w = self.world
+        if not (np.isfinite(w.color).all() and np.isfinite(w.strength).all()
+                and np.isfinite(w.to_texture).all()):
+            raise SceneError(f"world '{w.name}': a colour, strength or mapping value is NaN or infinite")
+        if w.image is not None:
+            w.image = np.ascontiguousarray(w.image, np.float32)
+            if w.image.ndim != 3 or w.image.shape[2] != 4 or w.image.size == 0:
+                raise SceneError(f"world '{w.name}': the environment image must be (height, width, 4)")
+            if not np.isfinite(w.image).all():
+                raise SceneError(f"world '{w.name}': the environment image has NaN or infinite pixels")
 
     def _drop_triangles(self, drop: np.ndarray) -> None:
         keep = ~drop

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tempera import Camera, Light, Lobe, Material, SceneData
+from tempera import Camera, Light, Lobe, Material, SceneData, World
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -77,7 +77,8 @@ def scene(parts, materials, cam, lights=(), world=(0, 0, 0), max_bounces=8) -> S
         triangles=np.concatenate(triangles) if triangles else np.zeros((0, 3), np.int32),
         normals=np.concatenate(normals) if normals else np.zeros((0, 3, 3), np.float32),
         material_ids=np.concatenate(mat_ids) if mat_ids else np.zeros(0, np.int32),
-        materials=list(materials), camera=cam, lights=list(lights), world=tuple(world),
+        materials=list(materials), camera=cam, lights=list(lights),
+        world=world if isinstance(world, World) else tuple(world),
         objects=objects, max_bounces=max_bounces)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 import analytic_scenes as A
-from tempera import Lobe, Material
+from tempera import Lobe, Material, World
 
 
 def shell(emission=1.0, albedo=0.5, max_bounces=3, size=16, rings=12, segments=24):
@@ -78,7 +78,11 @@ def scaled_emitters(data, factor: float):
         m.emission = tuple(float(c) * factor for c in m.emission)
     for light in out.lights:
         light.energy = float(light.energy) * factor
-    out.world = tuple(float(c) * factor for c in out.world)
+    if isinstance(out.world, World):   # validate() has turned the colour into a World
+        out.world.color = tuple(float(c) * factor for c in out.world.color)
+        out.world.strength = tuple(float(c) * factor for c in out.world.strength)
+    else:
+        out.world = tuple(float(c) * factor for c in out.world)
     return out
 
 

@@ -1,0 +1,134 @@
+#include "environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace tempera {
+
+namespace {
+
+constexpr int kMaxGridWidth = 2048;  // distribution cells around the equator, at most
+
+inline int wrap(int i, int n) {
+    i %= n;
+    return i < 0 ? i + n : i;
+}
+
+// The distribution's grid point (s, t) in [0, 1)^2 as a world direction, and back. It is
+// the equirectangular texture's own (u, v), so an unrotated map's pixels are its cells.
+inline Vec3 grid_direction(float s, float t, float& sin_theta) {
+    float phi = 2.f * kPi * (0.5f - s), theta = kPi * (1.f - t);
+    sin_theta = std::sin(theta);
+    return {sin_theta * std::cos(phi), sin_theta * std::sin(phi), std::cos(theta)};
+}
+inline void direction_grid(const Vec3& d, float& s, float& t) {
+    s = 0.5f - std::atan2(d.y, d.x) / (2.f * kPi);
+    t = 1.f - std::acos(std::min(std::max(d.z, -1.f), 1.f)) / kPi;
+    s = std::min(std::max(s, 0.f), kOneMinusEpsilon);
+    t = std::min(std::max(t, 0.f), kOneMinusEpsilon);
+}
+
+}  // namespace
+
+Environment::Environment(const World& world, const float* pixels, int width, int height)
+    : world_(world), pixels_(width > 0 && height > 0 ? pixels : nullptr), width_(width),
+      height_(height) {
+    if (!has_map()) return;
+    // Cells: the map's pixels for an equirectangular map, twice as wide as high otherwise.
+    int nu = world_.projection == EnvironmentProjection::Equirectangular ? width_
+                                                                          : 2 * std::max(width_, height_);
+    nu = std::min(std::max(nu, 4), kMaxGridWidth);
+    int nv = world_.projection == EnvironmentProjection::Equirectangular
+                 ? std::min(std::max(height_, 2), kMaxGridWidth / 2)
+                 : nu / 2;
+    // A cell's weight: its luminance (the mean of its centre and corners, so that a bright
+    // texel's bilinear footprint in the neighbouring cells is sampled too) x sin(theta).
+    // Measured on a 4000x texel in a 32x16 map, a lit floor at 1024 spp: the centre alone
+    // left a 1.5% standard error of the image mean, this 0.4%.
+    auto lum_at = [this](float s, float t) {
+        float sin_theta;
+        return std::max(luminance(radiance(grid_direction(s, t, sin_theta))), 0.f);
+    };
+    std::vector<float> lower(nu + 1), upper(nu + 1);
+    for (int c = 0; c <= nu; ++c) lower[c] = lum_at(float(c) / nu, 0.f);
+    std::vector<float> cells(size_t(nu) * nv);
+    for (int r = 0; r < nv; ++r) {
+        for (int c = 0; c <= nu; ++c) upper[c] = lum_at(float(c) / nu, float(r + 1) / nv);
+        for (int c = 0; c < nu; ++c) {
+            float sin_theta;
+            Vec3 d = grid_direction((float(c) + 0.5f) / nu, (float(r) + 0.5f) / nv, sin_theta);
+            float centre = std::max(luminance(radiance(d)), 0.f);
+            float mean = (centre + lower[c] + lower[c + 1] + upper[c] + upper[c + 1]) / 5.f;
+            cells[size_t(r) * nu + c] = mean * sin_theta;
+        }
+        lower.swap(upper);
+    }
+    distribution_ = Distribution2D(cells, nu, nv);
+    luminance_integral_ = distribution_.integral() * 2.0 * double(kPi) * double(kPi);
+}
+
+Vec3 Environment::texel(int x, int y) const {
+    const float* p = pixels_ + 4 * (size_t(wrap(y, height_)) * width_ + size_t(wrap(x, width_)));
+    return {p[0], p[1], p[2]};
+}
+
+// Cycles' image lookup with periodic extension (what its Environment Texture uses):
+// texel centres at (i + 1/2) / size.
+Vec3 Environment::lookup(float u, float v) const {
+    float x = u * float(width_), y = v * float(height_);
+    if (world_.interpolation == TexelInterpolation::Closest)
+        return texel(int(std::floor(x)), int(std::floor(y)));
+    x -= 0.5f;
+    y -= 0.5f;
+    float fx = std::floor(x), fy = std::floor(y);
+    int x0 = int(fx), y0 = int(fy);
+    float ax = x - fx, ay = y - fy;
+    return (texel(x0, y0) * (1.f - ax) + texel(x0 + 1, y0) * ax) * (1.f - ay) +
+           (texel(x0, y0 + 1) * (1.f - ax) + texel(x0 + 1, y0 + 1) * ax) * ay;
+}
+
+Vec3 Environment::radiance(const Vec3& dir) const {
+    if (!has_map()) return world_.color;
+    const auto& m = world_.to_texture;
+    Vec3 co(m[0] * dir.x + m[1] * dir.y + m[2] * dir.z + m[3],
+            m[4] * dir.x + m[5] * dir.y + m[6] * dir.z + m[7],
+            m[8] * dir.x + m[9] * dir.y + m[10] * dir.z + m[11]);
+    float len = length(co);
+    if (!(len > 0.f)) return Vec3(0.f);
+    co = co / len;
+    float u, v;
+    if (world_.projection == EnvironmentProjection::Equirectangular) {
+        u = 0.5f - std::atan2(co.y, co.x) / (2.f * kPi);
+        v = 1.f - std::acos(std::min(std::max(co.z, -1.f), 1.f)) / kPi;
+    } else {  // the mirror ball, seen along -y (Cycles' direction_to_mirrorball)
+        Vec3 h(co.x, co.y - 1.f, co.z);
+        float div = 2.f * std::sqrt(std::max(-0.5f * h.y, 0.f));
+        if (div > 0.f) h = h / div;
+        u = 0.5f * (h.x + 1.f);
+        v = 0.5f * (h.z + 1.f);
+    }
+    return lookup(u, v) * world_.map_scale;
+}
+
+bool Environment::sample(float u1, float u2, Vec3& wi, Vec3& radiance_out, float& pdf) const {
+    float s, t, pdf_st;
+    if (!distribution_.sample(u1, u2, s, t, pdf_st)) return false;
+    float sin_theta;
+    wi = grid_direction(s, t, sin_theta);
+    if (!(sin_theta > 0.f)) return false;
+    pdf = pdf_st / (2.f * kPi * kPi * sin_theta);
+    radiance_out = radiance(wi);
+    return pdf > 0.f && std::isfinite(pdf);
+}
+
+float Environment::pdf(const Vec3& dir) const {
+    if (!sampled()) return 0.f;
+    float s, t;
+    direction_grid(dir, s, t);
+    float sin_theta = std::sqrt(std::max(0.f, 1.f - dir.z * dir.z));
+    if (!(sin_theta > 0.f)) return 0.f;
+    return distribution_.pdf(s, t) / (2.f * kPi * kPi * sin_theta);
+}
+
+}  // namespace tempera

@@ -1,0 +1,69 @@
+// The world: the radiance that rays see when they leave the scene. Either a constant
+// (Background colour x strength), which costs nothing beyond the escape, or an
+// environment map (Cycles' Environment Texture: equirectangular or mirror ball, its
+// vector an affine function of the ray direction, as a Mapping node makes it), which is
+// importance-sampled for next-event estimation from a piecewise-constant distribution
+// over directions, weighted by sin(theta), and combined with BSDF sampling by MIS.
+//
+// World is the one definition of the record Python fills by name (world_bindings.cpp);
+// the map's pixels come separately, as float32 RGBA rows, row 0 at the bottom.
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "distribution_2d.h"
+#include "math.h"
+
+namespace tempera {
+
+enum class EnvironmentProjection : int { Equirectangular = 0, MirrorBall = 1 };
+enum class TexelInterpolation : int { Linear = 0, Closest = 1 };
+
+// Cycles' world ray visibility: which rays see the world, and which bounces sample it.
+constexpr int kWorldVisibleCamera = 1, kWorldVisibleDiffuse = 2, kWorldVisibleGlossy = 4,
+              kWorldVisibleTransmission = 8, kWorldVisibleAll = 15;
+// Bounces test these together: the exporter warns when the three flags differ.
+constexpr int kWorldVisibleBounce = kWorldVisibleDiffuse | kWorldVisibleGlossy | kWorldVisibleTransmission;
+
+struct World {
+    Vec3 color{0.f, 0.f, 0.f};           // constant radiance, when there is no map
+    Vec3 map_scale{1.f, 1.f, 1.f};       // radiance = texel rgb x map_scale (the strength)
+    EnvironmentProjection projection = EnvironmentProjection::Equirectangular;
+    TexelInterpolation interpolation = TexelInterpolation::Linear;
+    // The texture vector: to_texture (3 rows of 4) applied to the direction as a point.
+    std::array<float, 12> to_texture{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+    int visibility = kWorldVisibleAll;
+};
+
+class Environment {
+  public:
+    Environment() = default;
+    // pixels: width x height RGBA floats, row 0 at the bottom, or null for a constant
+    // world. The pixels are borrowed: the caller keeps them alive.
+    Environment(const World& world, const float* pixels, int width, int height);
+
+    const World& world() const { return world_; }
+    bool has_map() const { return pixels_ != nullptr; }
+    // Whether next-event estimation samples the world (a map with some radiance).
+    bool sampled() const { return has_map() && !distribution_.empty(); }
+    bool visible(int ray_flag) const { return (world_.visibility & ray_flag) != 0; }
+
+    Vec3 radiance(const Vec3& dir) const;
+    // A direction by the map's distribution; pdf per solid angle.
+    bool sample(float u1, float u2, Vec3& wi, Vec3& radiance_out, float& pdf) const;
+    float pdf(const Vec3& dir) const;
+    // The integral of luminance over the sphere of directions (W / m^2 / sr * sr).
+    double luminance_integral() const { return luminance_integral_; }
+
+  private:
+    Vec3 texel(int x, int y) const;
+    Vec3 lookup(float u, float v) const;
+
+    World world_;
+    const float* pixels_ = nullptr;
+    int width_ = 0, height_ = 0;
+    Distribution2D distribution_;  // over (s, t) in [0, 1)^2: phi = 2 pi (0.5 - s), theta = pi (1 - t)
+    double luminance_integral_ = 0.0;
+};
+
+}  // namespace tempera
