@@ -4,6 +4,8 @@ Both use the same arrays, so a triangle's index is its embree primitive id.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from . import _core
@@ -44,18 +46,44 @@ def pack_materials(materials) -> tuple[np.ndarray, np.ndarray]:
     return lobe_arr, mat_arr
 
 
-def camera_record(cam) -> np.ndarray:
+def camera_record(cam) -> "_core.Camera":
+    """The core's camera record (native/src/camera.h), filled by name from a tempera.Camera."""
     m = np.asarray(cam.to_world, np.float64)
     basis = m[:3, :3]
     # Orthonormalise: scale on a camera object must not skew the view.
     right = basis[:, 0] / np.linalg.norm(basis[:, 0])
     up = basis[:, 1] - right * np.dot(basis[:, 1], right)
     up /= np.linalg.norm(up)
-    back = np.cross(right, up)
-    rec = np.zeros(16, np.float32)
-    rec[0:3], rec[3:6], rec[6:9], rec[9:12] = m[:3, 3], right, up, back
-    rec[12:16] = cam.half_width, cam.half_height, cam.shift_x, cam.shift_y
+    rec = _core.Camera()
+    rec.position, rec.right, rec.up, rec.back = m[:3, 3], right, up, np.cross(right, up)
+    try:
+        rec.projection = _core.Projection.__members__[cam.projection]
+    except KeyError:
+        raise SceneError(f"camera '{cam.name}': unknown projection '{cam.projection}'") from None
+    # Every other field of tempera.Camera has the same name in the record.
+    for f in dataclasses.fields(cam):
+        if f.name not in ("to_world", "name", "projection"):
+            setattr(rec, f.name, getattr(cam, f.name))
     return rec
+
+
+def world_record(world) -> tuple["_core.World", np.ndarray]:
+    """The core's world record (native/src/environment.h) and its map's pixels."""
+    rec = _core.World()
+    rec.color = np.clip(np.asarray(world.color, np.float64), 0, None)
+    rec.map_scale = np.clip(np.asarray(world.strength, np.float64), 0, None)
+    try:
+        rec.projection = _core.EnvironmentProjection.__members__[world.projection]
+        rec.interpolation = _core.TexelInterpolation.__members__[world.interpolation]
+    except KeyError as error:
+        raise SceneError(f"world '{world.name}': unknown setting {error}") from None
+    rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
+    rec.visibility = ((_core.WORLD_VISIBLE_CAMERA if world.visible_camera else 0)
+                      | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
+                      | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)
+                      | (_core.WORLD_VISIBLE_TRANSMISSION if world.visible_transmission else 0))
+    pixels = world.image if world.image is not None else np.zeros((0, 0, 4), np.float32)
+    return rec, np.ascontiguousarray(pixels, np.float32)
 
 
 def scene_radius(data: SceneData) -> float:
@@ -80,12 +108,13 @@ class NativeScene:
         records = light_records(data.lights).reshape(-1, 24).astype(np.float32)
         powers = np.array([light_power(r, radius) for r in records], np.float32)
         cam = data.camera
+        world, world_map = world_record(data.world)
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
-            camera=camera_record(cam), width=int(cam.width), height=int(cam.height),
-            world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces),
+            camera=camera_record(cam), world=world, world_map=world_map,
+            max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
         self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
@@ -93,7 +122,7 @@ class NativeScene:
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
-        self.has_light = self.core.num_lights > 0 or any(c > 0 for c in data.world)
+        self.has_light = self.core.num_lights > 0 or not data.world.is_black()
 
     @property
     def width(self) -> int:
