@@ -8,7 +8,12 @@
 // The mixture density is linear in I, so it costs one multiply-add per splat. So is its
 // derivative with respect to b (eps_j held fixed), which lets an image be corrected to a
 // better estimate of b after the fact (see SplatFilm).
+//
+// eps_j = infinity is the independent level: (I + eps)/(b + eps) -> 1, the uniform density,
+// exactly, whatever b is. It adds n_j to the mixture density, nothing to its slope or its
+// b-derivative, and its own estimator weight is 1: a path tracer's.
 #pragma once
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -29,6 +34,10 @@ class LevelMixture {
         slope_ = offset_ = db_slope_ = db_offset_ = 0;
         for (size_t j = 0; j < eps.size(); ++j) {
             c_[j] = b + eps[j];
+            if (std::isinf(eps[j])) {  // the uniform density: p = 1
+                offset_ += n[j];
+                continue;
+            }
             slope_ += n[j] / c_[j];
             offset_ += n[j] * (eps[j] / c_[j]);  // eps/c first: stays <= 1 for eps = 1e30 b
             db_slope_ += n[j] / c_[j] / c_[j];
@@ -39,13 +48,15 @@ class LevelMixture {
     double b() const { return b_; }
     double eps(int j) const { return eps_[j]; }
     double c(int j) const { return c_[j]; }
-    double density(int j, double I) const { return (I + eps_[j]) / c_[j]; }
+    bool independent(int j) const { return std::isinf(eps_[j]); }
+    double density(int j, double I) const { return independent(j) ? 1.0 : (I + eps_[j]) / c_[j]; }
     // sum_j n_j p_j(I)
     double mixture_density(double I) const { return I * slope_ + offset_; }
     // -d/db of mixture_density: sum_j n_j (I + eps_j) / c_j^2.
     double mixture_density_db(double I) const { return I * db_slope_ + db_offset_; }
     // Level k's own estimator weight c_k / (I + eps_k); 0 where that level cannot sample.
     double level_weight(int k, double I) const {
+        if (independent(k)) return 1.0;
         double f = I + eps_[k];
         return f > 0.0 ? c_[k] / f : 0.0;
     }

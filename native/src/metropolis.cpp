@@ -13,16 +13,21 @@ constexpr uint64_t kTagBootstrap = 0xb0075ull, kTagChain = 0xc4a1ull, kTagLadder
 
 void MltConfig::validate() const {
     if (eps_rel.empty()) throw std::invalid_argument("the eps ladder needs at least one level");
-    for (double e : eps_rel)
-        if (!(e >= 0.0) || !std::isfinite(e))
-            throw std::invalid_argument("eps values must be finite and not negative");
+    for (size_t k = 0; k < eps_rel.size(); ++k) {
+        double e = eps_rel[k];
+        if (!(e >= 0.0)) throw std::invalid_argument("eps values must not be negative or NaN");
+        if (std::isinf(e) && k + 1 != eps_rel.size())
+            throw std::invalid_argument("only the last (hottest) level may be independent (eps = infinity)");
+    }
     const MutationParams& m = mutation;
     if (!(m.s1 > 0.0) || !(m.s2 >= m.s1) || !(m.s2 <= 0.5))
         throw std::invalid_argument("mutation sizes need 0 < s1 <= s2 <= 0.5");
     if (!(m.large_step_prob >= 0.0 && m.large_step_prob <= 1.0))
         throw std::invalid_argument("the large-step probability must lie in [0, 1]");
     if (exchange_interval < 0) throw std::invalid_argument("the exchange interval must be >= 0");
-    if (chains <= 0) throw std::invalid_argument("chains must be positive");
+    if (chains <= 0 || chains > kMaxChains)
+        throw std::invalid_argument("chains must lie in 1.." + std::to_string(kMaxChains) +
+                                    " per worker, got " + std::to_string(chains));
     if (bootstrap < 0) throw std::invalid_argument("bootstrap samples must be >= 0");
 }
 
@@ -43,6 +48,13 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
       ladders_(std::max(1, config.chains / std::max(1, int(config.eps_rel.size())))),
       film_(width, height, int(config.eps_rel.size()), config.level_images) {
     config_.validate();
+    double sample_bytes = double(ladders_) * K_ * double(max_dims) * 16.0;
+    if (sample_bytes > kMaxSampleBytes)
+        throw std::invalid_argument(
+            "the Metropolis chains' sample vectors would need " +
+            std::to_string(int64_t(sample_bytes / (1 << 20))) + " MB (chains x path depth): lower "
+            "the chains or the max bounces (at most " + std::to_string(int64_t(kMaxSampleBytes / (1 << 20))) +
+            " MB per worker)");
     chains_.resize(size_t(ladders_) * K_);
     samples_.resize(num_chains(), max_dims, config_.mutation);
     at_level_.resize(chains_.size());
@@ -56,8 +68,13 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     for (int l = 0; l < ladders_; ++l)
         ladder_rng_[l].seed(hash_key(config_.seed, uint64_t(config_.worker), kTagLadder),
                             uint64_t(l));
-    int64_t n_boot = std::max<int64_t>(config_.bootstrap, 10 * int64_t(chains_.size()));
-    boot_.resize(size_t(n_boot));
+    independent_.resize(K_);
+    for (int k = 0; k < K_; ++k) independent_[k] = std::isinf(config_.eps_rel[k]);
+    // The bootstrap streams through a bounded pool: its length costs time, not memory.
+    // A ladder of one independent level needs neither b nor first states.
+    bool needs_b = !(K_ == 1 && independent_[0]);
+    n_boot_ = needs_b ? std::max<int64_t>(config_.bootstrap, 10 * int64_t(chains_.size())) : 0;
+    boot_.reset(10 * int64_t(chains_.size()));
     stats_.resize(K_);
     ladder_I_.resize(K_);
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));
@@ -73,62 +90,75 @@ uint64_t ChainPopulation::chain_key(int c) const {
 
 void ChainPopulation::set_levels(double b) {
     std::vector<double> eps(K_), n(K_, 1.0);  // every level records the same number of steps
-    for (int k = 0; k < K_; ++k) eps[k] = config_.eps_rel[k] * b;
+    for (int k = 0; k < K_; ++k) eps[k] = independent_[k] ? config_.eps_rel[k] : config_.eps_rel[k] * b;
     mixture_.set(b, eps, n);
     exchange_.set_eps(eps);
 }
 
-bool ChainPopulation::finish_bootstrap(int64_t recorded) {
-    recorded = std::min<int64_t>(recorded, bootstrap_size());
+bool ChainPopulation::finish_bootstrap() {
+    boot_.finish();
+    int64_t recorded = boot_.count();
     boot_used_ = recorded;
-    double sum = 0, sum_sq = 0;
-    for (int64_t i = 0; i < recorded; ++i) {
-        const PathValue& v = boot_[size_t(i)];
-        if (!v.valid()) { ++boot_rejected_; continue; }
-        sum += v.I;
-        sum_sq += v.I * v.I;
-    }
-    double b = recorded > 0 ? sum / double(recorded) : 0.0;
-    b_sum_ = sum;
-    b_sq_ = sum_sq;
+    boot_rejected_ = uint64_t(boot_.rejected());
+    b_sum_ = boot_.sum();
+    b_sq_ = boot_.sum_sq();
+    b_cube_ = boot_.sum_cube();
     b_samples_ = uint64_t(recorded);
+    for (int j = 0; j < kBBatches; ++j) {
+        b_batch_sum_[j] = boot_.batch_sums()[j];
+        b_batch_n_[j] = uint64_t(boot_.batch_counts()[j]);
+    }
+    if (n_boot_ == 0) {  // one independent level: every chain starts at a fresh point
+        for (int c = 0; c < num_chains(); ++c) {
+            samples_.reset(c, chain_key(c) ^ kTagBootstrap, chain_key(c));
+            chains_[c].current = PathValue{};
+        }
+        boot_.release();
+        running_ = true;
+        return true;
+    }
+    double b = recorded > 0 ? b_sum_ / double(recorded) : 0.0;
     if (recorded > 1) {
-        double var = std::max(sum_sq / double(recorded) - b * b, 0.0);
+        double var = std::max(b_sq_ / double(recorded) - b * b, 0.0);
         b_stderr_ = std::sqrt(var / double(recorded - 1));
     }
-    if (!(b > 0.0) || !std::isfinite(b)) {
+    if (!(b > 0.0) || !std::isfinite(b) || boot_.weighted_size() == 0) {
         message_ = recorded == 0
                        ? "the render stopped before the bootstrap finished: the image is black"
                        : "the bootstrap found no light reaching the camera in " +
                              std::to_string(recorded) + " samples: the image is black";
+        boot_.release();
         return false;
     }
     set_levels(b);
-    // Initial states: each level draws from the bootstrap samples in proportion to its
-    // own target I + eps_k (guarded samples have weight 0), one draw per ladder.
-    std::vector<double> cdf(static_cast<size_t>(recorded));
+    // Initial states. Level k's normalised target is w I/b + (1 - w) uniform with
+    // w = b / (b + eps_k): a draw takes the I-sample with probability w (in proportion to
+    // its weights max(I, tau)), the uniform sample otherwise. The independent level's state
+    // is never splatted nor used before its first fresh step: any point does.
+    int64_t nw = boot_.weighted_size();
+    std::vector<double> cdf(static_cast<size_t>(nw));
+    double total = 0;
+    for (int64_t j = 0; j < nw; ++j) cdf[static_cast<size_t>(j)] = total += boot_.weight(j);
+    const std::vector<BootstrapReservoir::Entry>& uniform = boot_.uniform_sample();
     for (int k = 0; k < K_; ++k) {
-        double eps = mixture_.eps(k), total = 0;
-        for (int64_t i = 0; i < recorded; ++i) {
-            const PathValue& v = boot_[size_t(i)];
-            total += v.valid() ? v.I + eps : 0.0;
-            cdf[size_t(i)] = total;
-        }
+        double w = independent_[k] ? 0.0 : b / (b + mixture_.eps(k));
         for (int l = 0; l < ladders_; ++l) {
-            double u = ladder_rng_[l].uniform_double() * total;
-            int64_t i = std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin();
-            i = std::min(i, recorded - 1);
-            // u can round up to the total: step back over zero-weight entries.
-            auto weight = [&](int64_t j) { const PathValue& v = boot_[size_t(j)];
-                                           return v.valid() ? v.I + eps : 0.0; };
-            while (i > 0 && !(weight(i) > 0.0)) --i;
+            Rng& rng = ladder_rng_[l];
+            double pick = rng.uniform_double(), u = rng.uniform_double();
+            const BootstrapReservoir::Entry* e;
+            if (pick < w) {
+                int64_t j = std::upper_bound(cdf.begin(), cdf.end(), u * total) - cdf.begin();
+                e = &boot_.weighted_entry(std::min(j, nw - 1));  // u * total can round up
+            } else {
+                size_t j = std::min(size_t(u * double(uniform.size())), uniform.size() - 1);
+                e = &uniform[j];
+            }
             int c = at_level_[size_t(l) * K_ + k];
-            samples_.reset(c, bootstrap_key(i), chain_key(c));
-            chains_[c].current = boot_[size_t(i)];
+            samples_.reset(c, bootstrap_key(e->index), chain_key(c));
+            chains_[c].current = e->value;
         }
     }
-    boot_.clear();
-    boot_.shrink_to_fit();
+    boot_.release();
     running_ = true;
     return true;
 }
@@ -138,19 +168,20 @@ void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& 
     set_levels(b);
     b_sum_ = b;  // as if from one sample: the toy's b is given, not estimated
     b_sq_ = b * b;
+    b_cube_ = b * b * b;
     b_samples_ = 1;
     for (int c = 0; c < num_chains(); ++c) {
         samples_.reset(c, chain_key(c) ^ kTagBootstrap, chain_key(c));
         for (int d = 0; d < dims; ++d) samples_.set_initial(c, d, x[d]);
         chains_[c].current = value;
     }
-    boot_.clear();
+    boot_.release();
     running_ = true;
 }
 
 void ChainPopulation::splat(int level, const PathValue& v, double weight) {
     if (!(weight > 0.0) || !(v.I > 0.0)) return;  // nothing to add, or a guarded value
-    if (config_.combine == Combine::Mis) {
+    if (config_.combine == Combine::Mis || K_ == 1) {  // one level: the same estimator
         double d = mixture_.mixture_density(v.I);
         film_.add(v.pixel, v.radiance, weight / d, weight * mixture_.mixture_density_db(v.I) / (d * d));
     } else if (level == 0) {
@@ -187,9 +218,12 @@ void ChainPopulation::step_chain(int c) {
     LevelStats& s = stats_[k];
     const PathValue& x = ch.current;
     const PathValue& y = ch.proposal;
+    bool fresh = independent_[k];
     double a = 0.0;
     if (!y.valid()) {
         ++s.rejected;
+    } else if (fresh) {
+        a = 1.0;  // the uniform density: every valid point is accepted
     } else {
         double eps = mixture_.eps(k), fx = x.I + eps, fy = y.I + eps;
         a = fx > 0.0 ? std::min(1.0, fy / fx) : 1.0;
@@ -199,16 +233,22 @@ void ChainPopulation::step_chain(int c) {
         // A large step proposes a uniform point: one more sample for estimating b.
         ++s.large_steps;
         ++b_samples_;
+        ++b_batch_n_[c % kBBatches];
         if (y.valid()) {
             b_sum_ += y.I;
             b_sq_ += y.I * y.I;
+            b_cube_ += y.I * y.I * y.I;
+            b_batch_sum_[c % kBBatches] += y.I;
         }
     }
     s.acceptance_sum += a;
     // Expected-value splatting: the proposal with weight a, the current state with 1 - a.
+    // The independent level splats its fresh point alone, like a path tracer (a guarded
+    // one adds nothing, as the path tracer's zero).
+    double keep = fresh ? 0.0 : 1.0 - a;
     splat(k, y, a);
-    splat(k, x, 1.0 - a);
-    record_h(c, a * (y.valid() ? y.I : 0.0) + (1.0 - a) * x.I);
+    splat(k, x, keep);
+    record_h(c, a * (y.valid() ? y.I : 0.0) + keep * x.I);
     // Always draw the decision, so the streams do not depend on a.
     double u = samples_.rng(c).uniform_double();
     if (u < a) {
@@ -246,6 +286,11 @@ void ChainPopulation::clear_estimates() {
     exchange_.clear_counts();
     total_steps_ = 0;
     // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
+}
+
+uint64_t ChainPopulation::tempered_restarts() const {
+    if (K_ < 2 || !independent_[K_ - 1]) return 0;
+    return exchange_.accepts()[size_t(K_) - 2];
 }
 
 double ChainPopulation::effective_samples(int level) const {

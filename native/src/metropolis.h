@@ -11,7 +11,8 @@
 // both drive exactly this code:
 //
 //   bootstrap:  for i < bootstrap_size(): record_bootstrap(i, value of keyed point i)
-//               finish_bootstrap(n)    b, its standard error, initial states ~ f_k
+//               finish_bootstrap()     b, and initial states ~ f_k from a bounded pool
+//               (bootstrap_reservoir.h): memory does not grow with the bootstrap's length
 //   a step:     for every chain c of ladder l: begin_proposal(c); sample(c, dim)...;
 //               record_proposal(c, v); then step_ladder(l): accept/reject, expected-value
 //               splats, and every exchange_interval steps an exchange sweep.
@@ -19,15 +20,22 @@
 // Every step of a ladder adds one sample to each of its levels, so all levels hold the same
 // number of samples, which the balance-heuristic normalisation relies on.
 //
+// The independent level (eps = infinity, at the top of a ladder) samples the uniform
+// density exactly: every step is a fresh point, the path tracer's own path, never rejected
+// (guarded values aside), and only that fresh point is splatted. An exchange from it hands
+// the level below an independent state: a tempered restart.
+//
 // Every random decision comes from streams keyed by (seed, worker, chain) or
 // (seed, worker, ladder), so results do not depend on evaluation order.
 #pragma once
 #include <cstdint>
 #include <string>
 #include <vector>
+#include "bootstrap_reservoir.h"
 #include "level_mixture.h"
 #include "math.h"
 #include "mlt_sampler.h"
+#include "path_value.h"
 #include "replica_exchange.h"
 #include "splat_film.h"
 
@@ -36,7 +44,7 @@ namespace tempera {
 enum class Combine : int { Mis = 0, Level0 = 1 };
 
 struct MltConfig {
-    std::vector<double> eps_rel{0.0};  // eps_k / b, one per level
+    std::vector<double> eps_rel{0.0};  // eps_k / b, one per level; the last may be infinity
     MutationParams mutation;
     int exchange_interval = 1;         // generations between exchange sweeps; 0: never
     Combine combine = Combine::Mis;
@@ -48,15 +56,10 @@ struct MltConfig {
     void validate() const;             // throws std::invalid_argument
 };
 
-// One evaluation of a point: its contribution, the pixel it lands in, and the target
-// I = luminance. I < 0 marks a guarded value (NaN, infinite or negative): never accepted.
-struct PathValue {
-    Vec3 radiance;
-    int pixel = 0;
-    double I = 0;
-    bool valid() const { return I >= 0.0; }
-};
-PathValue make_path_value(const Vec3& radiance, int pixel);
+// What settings may ask for: chains per worker, and the chains' primary-sample coordinates
+// (chains x dimensions x 16 bytes), which --max-depth multiplies.
+constexpr int kMaxChains = 1 << 20;
+constexpr double kMaxSampleBytes = 2.0 * (1ull << 30);
 
 // Batch lengths for the autocorrelation time: 4, 16, 64, 256, 1024 steps.
 constexpr int kBatchScales = 5;
@@ -77,13 +80,14 @@ class ChainPopulation {
     ChainPopulation(const MltConfig& config, int width, int height, int max_dims);
 
     // -- bootstrap ------------------------------------------------------------------
-    int64_t bootstrap_size() const { return int64_t(boot_.size()); }
+    int64_t bootstrap_size() const { return n_boot_; }
     uint64_t bootstrap_key(int64_t i) const;
-    void record_bootstrap(int64_t i, const PathValue& v) { boot_[size_t(i)] = v; }
-    // Estimates b from the first `recorded` samples and draws each chain's initial state
-    // in proportion to its level's target. False, with message(), when b = 0: the image
-    // is black, and there is nothing to run.
-    bool finish_bootstrap(int64_t recorded);
+    void record_bootstrap(int64_t i, const PathValue& v) { boot_.offer(i, bootstrap_key(i), v); }
+    // Estimates b from every recorded sample and draws each chain's initial state in
+    // proportion to its level's target. False, with message(), when b = 0: the image is
+    // black, and there is nothing to run. A ladder whose only level is independent needs
+    // no bootstrap (bootstrap_size() is 0) and starts at once.
+    bool finish_bootstrap();
     // Toy targets: every chain starts at one point whose value is known, with b given.
     void start_at_point(const float* x, int dims, const PathValue& value, double b);
 
@@ -92,7 +96,8 @@ class ChainPopulation {
     int levels() const { return K_; }
     int ladders() const { return ladders_; }
     bool running() const { return running_; }
-    void begin_proposal(int c) { samples_.start_iteration(c); }
+    void begin_proposal(int c) { samples_.start_iteration(c, independent_[chains_[c].level]); }
+    bool independent(int level) const { return independent_[level]; }
     float sample(int c, int dim) { return samples_.get(c, dim); }
     void prefetch(int c, int dim) const { samples_.prefetch(c, dim); }
     int level_of(int c) const { return chains_[c].level; }
@@ -120,7 +125,15 @@ class ChainPopulation {
     uint64_t b_samples() const { return b_samples_; }
     double b_sum() const { return b_sum_; }
     double b_sum_sq() const { return b_sq_; }
+    double b_sum_cube() const { return b_cube_; }  // for b's skewness (its interval)
     double b_stderr() const { return b_stderr_; }
+    // b's samples in batches (bootstrap sample i in batch i mod kBatches, the large steps
+    // of chain c in batch c mod kBatches): independent streams, for b's error.
+    static constexpr int kBBatches = BootstrapReservoir::kBatches;
+    const double* b_batch_sums() const { return b_batch_sum_; }
+    const uint64_t* b_batch_counts() const { return b_batch_n_; }
+    // Swaps accepted into the level below the independent one: tempered restarts.
+    uint64_t tempered_restarts() const;
     int64_t bootstrap_used() const { return boot_used_; }
     uint64_t bootstrap_rejected() const { return boot_rejected_; }
     const std::vector<LevelStats>& level_stats() const { return stats_; }
@@ -165,11 +178,15 @@ class ChainPopulation {
     std::vector<int32_t> at_level_;    // ladder l, level k -> chain index
     std::vector<SlotBatch> batch_;
     std::vector<Rng> ladder_rng_;      // resampling and exchange decisions
-    std::vector<PathValue> boot_;
+    BootstrapReservoir boot_;
+    int64_t n_boot_ = 0;
+    std::vector<char> independent_;    // per level: eps = infinity
+    double b_batch_sum_[kBBatches] = {};
+    uint64_t b_batch_n_[kBBatches] = {};
     int64_t boot_used_ = 0;
     uint64_t boot_rejected_ = 0;
     double b_stderr_ = 0;
-    double b_sum_ = 0, b_sq_ = 0;
+    double b_sum_ = 0, b_sq_ = 0, b_cube_ = 0;
     uint64_t b_samples_ = 0;
     LevelMixture mixture_;
     ReplicaExchange exchange_;

@@ -105,6 +105,7 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["b_samples"] = p.b_samples();
     d["b_sum"] = p.b_sum();
     d["b_sum_sq"] = p.b_sum_sq();
+    d["b_sum_cube"] = p.b_sum_cube();
     d["bootstrap_rejected"] = p.bootstrap_rejected();
     d["eps"] = eps;
     d["proposals"] = proposals;
@@ -117,6 +118,15 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["swap_accepts"] = accepts;
     d["mutations"] = total_proposals;
     d["rejected_proposals"] = total_rejected;
+    nb::list batch_sums, batch_counts;
+    for (int j = 0; j < ChainPopulation::kBBatches; ++j) {
+        batch_sums.append(p.b_batch_sums()[j]);
+        batch_counts.append(p.b_batch_counts()[j]);
+    }
+    d["b_batch_sums"] = batch_sums;
+    d["b_batch_counts"] = batch_counts;
+    d["tempered_restarts"] = p.tempered_restarts();
+    d["independent_level"] = K > 0 && p.independent(K - 1);
     d["message"] = p.message();
     return d;
 }

@@ -43,7 +43,8 @@ CameraSample MltIntegrator::camera_sample(Uniform&& u, int& x, int& y) const {
 int MltIntegrator::start() {
     phase_ = Phase::Bootstrap;
     next_boot_ = 0;
-    return wavefront_.start();
+    int n = wavefront_.start();
+    return n ? n : advance();  // no bootstrap (one independent level): the chains at once
 }
 
 int MltIntegrator::begin_generation() {
@@ -73,7 +74,7 @@ int MltIntegrator::advance() {
     switch (phase_) {
         case Phase::Bootstrap:
             // Every started sample has finished: the batch drained.
-            if (!population_.finish_bootstrap(next_boot_)) {
+            if (!population_.finish_bootstrap()) {
                 phase_ = Phase::Done;  // b = 0: a black image, and the population says why
                 return 0;
             }

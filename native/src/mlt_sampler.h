@@ -75,11 +75,13 @@ class PrimarySamplePool {
         if (dim < max_dims_) block(c)[dim].value = value;
     }
 
-    void start_iteration(int c) {
+    // always_large: the chain sits at the independent level, where every step is a fresh point.
+    void start_iteration(int c, bool always_large = false) {
         ChainState& s = state_[c];
         ++s.iteration;
         s.touched_end = 0;
         s.large = large_step_prob_ > 0 && s.rng.uniform_double() < large_step_prob_;
+        s.large = s.large || always_large;
     }
     bool large_step(int c) const { return state_[c].large; }
 

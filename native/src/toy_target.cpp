@@ -23,7 +23,7 @@ bool ToyMetropolis::bootstrap() {
         uint64_t key = population_.bootstrap_key(i);
         population_.record_bootstrap(i, target_.evaluate([key](int d) { return keyed_uniform(key, d); }));
     }
-    return population_.finish_bootstrap(n);
+    return population_.finish_bootstrap();
 }
 
 void ToyMetropolis::start_at(const float* x, double b) {

@@ -41,6 +41,9 @@ def eps_ladder(levels: int, eps_ratio: float, eps=None) -> np.ndarray:
         raise SceneError(f"levels must be at least 1, got {levels}")
     if eps is not None:
         values = [float(v) for v in eps]
+        if levels == 1 and values == [np.inf]:
+            # The independent level alone: the path tracer's estimator, run by the chains.
+            return np.array([np.inf])
         if len(values) == levels and values and values[0] == 0.0:
             values = values[1:]
         if len(values) != levels - 1:
@@ -51,8 +54,10 @@ def eps_ladder(levels: int, eps_ratio: float, eps=None) -> np.ndarray:
             raise SceneError(f"eps ratio must be positive and finite, got {eps_ratio}")
         ladder = [0.0] + [float(eps_ratio) ** (k - 1) for k in range(1, levels)]
     arr = np.asarray(ladder, np.float64)
-    if not np.isfinite(arr).all() or (arr[1:] <= 0).any():
-        raise SceneError(f"eps values must be positive and finite, got {ladder[1:]}")
+    if np.isnan(arr).any() or (arr[1:] <= 0).any():
+        raise SceneError(f"eps values must be positive, got {ladder[1:]}")
+    if np.isinf(arr[:-1]).any():
+        raise SceneError(f"only the last (hottest) eps may be infinite (the independent level), got {ladder[1:]}")
     if (np.diff(arr) < 0).any():
         raise SceneError(f"eps values must not decrease with the level, got {ladder[1:]}")
     return arr
@@ -93,8 +98,10 @@ BOOTSTRAP_FOR_TIME = 65536
 
 def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
     """(bootstrap samples per worker, mutation proposals over all workers; 0: unlimited)."""
-    floor = 10 * settings.chains
     total = (settings.spp or 0) * pixels
+    if np.isinf(ladder(settings)).all():  # one independent level: no b to estimate
+        return 0, total
+    floor = 10 * settings.chains
     if settings.bootstrap:
         n_boot = max(settings.bootstrap, floor)
     elif total:
@@ -118,16 +125,66 @@ def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
-    """b and its standard error from every worker's uniform samples of I (the bootstrap's
-    and the large-step proposals'), and how many there are."""
+    """b from every worker's uniform samples of I (the bootstrap's and the large-step
+    proposals'), its standard error, and how many samples there are.
+
+    The error comes from batch means over independent streams (each worker's samples in
+    kBBatches batches, see ChainPopulation::b_batch_sums), not from the sample variance
+    under an independence assumption alone; with fewer than two batches, the latter."""
     n = sum(int(p["b_samples"]) for p in per_stats)
     if n == 0:
         return 0.0, 0.0, 0
     s = sum(p["b_sum"] for p in per_stats)
-    sq = sum(p["b_sum_sq"] for p in per_stats)
     b = s / n
+    sums = np.concatenate([np.asarray(p.get("b_batch_sums", []), np.float64) for p in per_stats])
+    counts = np.concatenate([np.asarray(p.get("b_batch_counts", []), np.float64) for p in per_stats])
+    keep = counts > 0
+    B = int(keep.sum())
+    if B >= 2 and counts[keep].sum() == n:
+        m = sums[keep] / counts[keep]
+        var = float((counts[keep] ** 2 * (m - b) ** 2).sum()) / n ** 2 * B / (B - 1)
+        return b, float(np.sqrt(var)), n
+    sq = sum(p["b_sum_sq"] for p in per_stats)
     var = max(sq / n - b * b, 0.0)
     return b, (float(np.sqrt(var / (n - 1))) if n > 1 else 0.0), n
+
+
+def b_interval(per_stats, level: float = 0.95) -> tuple[float, float]:
+    """A confidence interval for b that allows for the right-skewed, heavy-tailed path
+    contributions of hard scenes: Hall's (1992) skewness-corrected t, inverted in closed
+    form, around the batch-means standard error. A symmetric interval puts the truth above
+    it far more often than below when the rare bright paths are under-sampled; on a toy
+    with contributions u^-0.6 (measured over 2000 runs of 2560 samples) it covers 86% at a
+    nominal 95%, Hall's 89%, and both reach 95% by 40960 samples."""
+    b, se, n = pooled_b(per_stats)
+    if n < 2 or not se > 0:
+        return b, b
+    s2 = sum(p["b_sum_sq"] for p in per_stats) / n
+    s3 = sum(p.get("b_sum_cube", 0.0) for p in per_stats) / n
+    var = max(s2 - b * b, 0.0)
+    m3 = s3 - 3 * b * s2 + 2 * b ** 3
+    gamma = m3 / var ** 1.5 if var > 0 else 0.0
+    batches = sum(int((np.asarray(p.get("b_batch_counts", [])) > 0).sum()) for p in per_stats)
+    z = student_t_quantile(0.5 + level / 2, max(batches - 1, 1))
+    a = gamma / (3 * np.sqrt(n))
+
+    def inverse(h):  # T with T + aT^2 + a^2 T^3/3 + a/2 = h, i.e. ((1 + aT)^3 - 1)/(3a) = h - a/2
+        if abs(a) < 1e-12:
+            return h - a / 2
+        return (np.cbrt(1 + 3 * a * (h - a / 2)) - 1) / a
+
+    # T = (b - mu) / se: mu = b - se T, over T in [inverse(-z), inverse(z)].
+    return float(b - se * inverse(z)), float(b - se * inverse(-z))
+
+
+def student_t_quantile(p: float, dof: int) -> float:
+    """The p-quantile of Student's t (Cornish-Fisher in 1/dof; within 0.3% for dof >= 8)."""
+    from statistics import NormalDist
+    z = NormalDist().inv_cdf(p)
+    g1 = (z ** 3 + z) / 4
+    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96
+    g3 = (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / 384
+    return z + g1 / dof + g2 / dof ** 2 + g3 / dof ** 3
 
 
 def combined_image(workers, width: int, height: int, refine_b: bool = True) -> tuple[np.ndarray, float]:
@@ -201,6 +258,7 @@ def stats(workers, elapsed: float) -> dict:
     attempts, accepts = per_pair("swap_attempts"), per_pair("swap_accepts")
     # b as the images use it: pooled over all uniform samples; and the bootstraps' alone.
     b, b_stderr, b_samples = pooled_b(per)
+    b_lo, b_hi = b_interval(per)
     n_boot = np.array([p["bootstrap_samples"] for p in per], np.float64)
     bs = np.array([p["b"] for p in per])
     se = np.array([p["b_stderr"] for p in per])
@@ -217,6 +275,7 @@ def stats(workers, elapsed: float) -> dict:
         "eps_over_b": [float(e) / p0 if (p0 := per[0]["b"]) else 0.0 for e in per[0]["eps"]],
         "b": b,
         "b_stderr": b_stderr,
+        "b_interval95": [b_lo, b_hi],
         "b_samples": b_samples,
         "b_bootstrap": b_boot,
         "b_bootstrap_stderr": b_boot_err,
@@ -231,6 +290,8 @@ def stats(workers, elapsed: float) -> dict:
         "effective_samples": [None if not np.isfinite(e) else float(e)
                               for e in per_level("effective_samples")],
         "rejected_proposals": total("rejected_proposals"),
+        "independent_level": bool(per[0]["independent_level"]),
+        "tempered_restarts": total("tempered_restarts"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }

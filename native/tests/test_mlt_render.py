@@ -260,8 +260,12 @@ def test_pssmlt_image_mean_is_the_refined_b(plane):
     # value: the image mean is b exactly, now b pooled from the bootstrap and large steps.
     img, s, _ = render(plane, algorithm="pssmlt", seed=4, threads=2)
     assert s["b_samples"] > s["bootstrap_samples"]  # the large steps added samples
-    assert img.mean() == pytest.approx(s["b"], rel=1e-9)
-    assert s["b_stderr"] < s["b_bootstrap_stderr"]
+    # The snapshot is float32: its pixels are rounded to about 3e-8 each.
+    assert img.mean() == pytest.approx(s["b"], rel=1e-7)
+    # The refined error shrinks with the sample count (the batch-means estimate of it, over
+    # 32 batches, is itself uncertain by about 13%).
+    shrink = math.sqrt(s["bootstrap_samples"] / s["b_samples"])
+    assert 0.6 * shrink < s["b_stderr"] / s["b_bootstrap_stderr"] < 1.4 * shrink
 
 
 def test_refining_b_shrinks_the_brightness_error(plane):
