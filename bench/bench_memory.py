@@ -46,7 +46,7 @@ def measure(algorithm: str, spp: int, seconds: float, threads: int) -> dict:
     return {"algorithm": algorithm, "spp": spp, "seconds": seconds, "threads": threads,
             "peak_rss_mb": peak / 1024, "rss_before_render_mb": before / 1024,
             "render_bytes_per_pixel": (peak - before) * 1024 / pixels,
-            "paths": int(stats.get("paths", 0))}
+            "paths": int(stats.get("samples", 0))}
 
 
 def main() -> None:

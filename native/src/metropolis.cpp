@@ -1,5 +1,7 @@
 #include "metropolis.h"
 
+#include "ladder_schedule.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -29,6 +31,8 @@ void MltConfig::validate() const {
         throw std::invalid_argument("chains must lie in 1.." + std::to_string(kMaxChains) +
                                     " per worker, got " + std::to_string(chains));
     if (bootstrap < 0) throw std::invalid_argument("bootstrap samples must be >= 0");
+    if (adapt_rounds < 0 || adapt_rounds > 20) throw std::invalid_argument("adapt rounds must lie in 0..20");
+    if (pilot_round < 1) throw std::invalid_argument("the pilot's first round needs at least one generation");
 }
 
 PathValue make_path_value(const Vec3& radiance, int pixel) {
@@ -79,6 +83,10 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     ladder_I_.resize(K_);
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));
     set_levels(0.0);
+    if (K_ > 1 && config_.adapt_rounds > 0 && config_.exchange_interval > 0) {
+        pilot_rounds_left_ = config_.adapt_rounds;
+        pilot_length_ = pilot_end_ = config_.pilot_round;
+    }
 }
 
 uint64_t ChainPopulation::bootstrap_key(int64_t i) const {
@@ -286,6 +294,37 @@ void ChainPopulation::clear_estimates() {
     exchange_.clear_counts();
     total_steps_ = 0;
     // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
+}
+
+double ChainPopulation::adapt_ladder() {
+    const std::vector<uint64_t>& attempts = exchange_.attempts();
+    const std::vector<double>& prob = exchange_.accept_probability_sums();
+    std::vector<double> w(K_), rejection(size_t(K_ - 1));
+    for (int k = 0; k < K_; ++k) w[k] = w_of_eps(config_.eps_rel[k]);
+    double barrier = 0;
+    for (int i = 0; i + 1 < K_; ++i) {
+        if (attempts[i] == 0) return barrier_;  // nothing measured yet
+        rejection[i] = 1.0 - prob[i] / double(attempts[i]);
+        barrier += rejection[i];
+    }
+    std::vector<double> placed = equal_rejection_schedule(w, rejection);
+    for (int k = 1; k + 1 < K_; ++k) config_.eps_rel[k] = eps_of_w(placed[k]);
+    set_levels(mixture_.b());
+    exchange_.clear_counts();
+    barrier_ = barrier;
+    return barrier;
+}
+
+void ChainPopulation::end_pilot_round() {
+    adapt_ladder();
+    if (--pilot_rounds_left_ > 0) {
+        pilot_length_ *= 2;
+        pilot_end_ += pilot_length_;
+        return;
+    }
+    // The pilot's splats came from other levels: discard them; the chains stay where they are.
+    pilot_generations_ = total_steps_ / ladders_;
+    clear_estimates();
 }
 
 uint64_t ChainPopulation::tempered_restarts() const {

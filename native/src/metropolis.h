@@ -28,6 +28,7 @@
 // Every random decision comes from streams keyed by (seed, worker, chain) or
 // (seed, worker, ladder), so results do not depend on evaluation order.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -50,6 +51,11 @@ struct MltConfig {
     Combine combine = Combine::Mis;
     bool level_images = false;         // keep each level's own estimate as well
     int chains = 4096;                 // all levels; rounded down to whole ladders (>= 1)
+    // The pilot: rounds of pilot_round, 2 pilot_round, 4 pilot_round ... generations; after
+    // each, the levels move to equal swap rejection (ladder_schedule.h). Its splats are
+    // then discarded (its uniform samples of I still refine b). 0 rounds: no pilot.
+    int adapt_rounds = 0;
+    int pilot_round = 8;
     int64_t bootstrap = 0;             // raised to at least 10 x chains
     uint64_t seed = 0;
     int worker = 0;
@@ -108,15 +114,22 @@ class ChainPopulation {
             if (l + kPrefetchLadders < ladders_) prefetch_ladder(l + kPrefetchLadders);
             step_ladder(l);
         }
+        if (pilot_rounds_left_ > 0 && total_steps_ >= pilot_end_ * ladders_) end_pilot_round();
     }
+    // Moves the levels to equal swap rejection, from the mean acceptance probabilities
+    // since the last call, and clears those counts. Returns the barrier they measured.
+    double adapt_ladder();
+    bool in_pilot() const { return pilot_rounds_left_ > 0; }
+    double barrier() const { return barrier_; }  // Lambda at the last adaptation
     // Forgets the splats and statistics so far but keeps the chains: a burn-in.
     void clear_estimates();
     int64_t ladder_steps(int l) const { return ladder_steps_[l]; }
 
     // -- results --------------------------------------------------------------------
     const SplatFilm& film() const { return film_; }
-    // Steps per ladder, on average (ladders may be a step apart while a render runs).
-    int64_t generations() const { return total_steps_ / ladders_; }
+    // Steps per ladder, on average (ladders may be a step apart while a render runs),
+    // the pilot's included.
+    int64_t generations() const { return total_steps_ / ladders_ + pilot_generations_; }
     // Steps recorded at each level: the normalisation of the film's sums.
     double steps_per_level() const { return double(total_steps_); }
     double b() const { return mixture_.b(); }  // the bootstrap's, which the films use
@@ -194,7 +207,11 @@ class ChainPopulation {
     std::vector<LevelStats> stats_;
     std::vector<double> ladder_I_;     // scratch for the exchange sweep
     std::vector<int64_t> ladder_steps_;
-    int64_t total_steps_ = 0;          // over all ladders
+    int64_t total_steps_ = 0;          // over all ladders, since the pilot
+    void end_pilot_round();
+    int pilot_rounds_left_ = 0;
+    int64_t pilot_end_ = 0, pilot_length_ = 0, pilot_generations_ = 0;
+    double barrier_ = std::nan("");
     bool running_ = false;
     std::string message_;
 };

@@ -3,6 +3,8 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -28,7 +30,8 @@ Combine parse_combine(const std::string& s) {
 
 MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_step_prob, double s1,
                       double s2, int exchange_interval, const std::string& combine,
-                      bool level_images, int chains, int64_t bootstrap) {
+                      bool level_images, int chains, int64_t bootstrap, int adapt_rounds,
+                      int pilot_round) {
     MltConfig c;
     c.seed = seed;
     c.worker = worker;
@@ -41,6 +44,8 @@ MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_st
     c.level_images = level_images;
     c.chains = chains;
     c.bootstrap = bootstrap;
+    c.adapt_rounds = adapt_rounds;
+    c.pilot_round = pilot_round;
     c.validate();
     return c;
 }
@@ -90,10 +95,26 @@ nb::dict population_stats(const ChainPopulation& p) {
         total_rejected += s.rejected;
         total_proposals += s.proposals;
     }
+    nb::list accept_prob;
     for (size_t k = 0; k < p.exchange().attempts().size(); ++k) {
         attempts.append(p.exchange().attempts()[k]);
         accepts.append(p.exchange().accepts()[k]);
+        accept_prob.append(p.exchange().accept_probability_sums()[k]);
     }
+    d["swap_accept_probability_sums"] = accept_prob;
+    // Lambda, the sum of the gaps' rejection rates (mean acceptance probabilities), and the
+    // level count that non-reversible PT's round trips favour, about 2 Lambda.
+    double barrier = 0;
+    bool measured = K > 1;
+    for (size_t k = 0; k < p.exchange().attempts().size(); ++k) {
+        uint64_t n = p.exchange().attempts()[k];
+        if (n == 0) { measured = false; break; }
+        barrier += 1.0 - p.exchange().accept_probability_sums()[k] / double(n);
+    }
+    d["barrier"] = measured ? barrier : std::nan("");
+    d["recommended_levels"] = measured ? std::max(2, int(std::ceil(2.0 * barrier))) : K;
+    d["barrier_at_adaptation"] = p.barrier();
+    d["in_pilot"] = p.in_pilot();
     d["levels"] = K;
     d["ladders"] = p.ladders();
     d["chains"] = p.num_chains();
@@ -150,18 +171,21 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def("__init__",
              [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t proposals,
                 In<double> eps, double large_step_prob, double s1, double s2, int exchange_interval,
-                const std::string& combine, bool level_images, int chains, int64_t bootstrap) {
+                const std::string& combine, bool level_images, int chains, int64_t bootstrap,
+                int adapt_rounds, int pilot_round) {
                  if (num_workers <= 0 || worker < 0 || worker >= num_workers)
                      throw std::invalid_argument("worker index out of range");
                  const Scene& sc = get_scene(scene);
                  MltConfig c = make_config(seed, worker, eps, large_step_prob, s1, s2, exchange_interval,
-                                           combine, level_images, chains, bootstrap);
+                                           combine, level_images, chains, bootstrap, adapt_rounds,
+                                           pilot_round);
                  new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers, proposals)};
              },
              nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("proposals"),
              nb::arg("eps"), nb::arg("large_step_prob") = 0.3, nb::arg("s1") = 1.0 / 1024,
              nb::arg("s2") = 1.0 / 64, nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis",
-             nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0)
+             nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0,
+             nb::arg("adapt_rounds") = 0, nb::arg("pilot_round") = 8)
         .def("start", [](PyMlt& t) { return t.mlt->start(); }, NoGil())
         .def("intersect_done",
              [](PyMlt& t, In<int32_t> prim) { return t.wf().intersect_done(prim.data(), int(prim.size())); },
@@ -213,18 +237,19 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              [](PyToy* self, nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu> grid,
                 int extra_dims, uint64_t seed, In<double> eps, double large_step_prob, double s1, double s2,
                 int exchange_interval, const std::string& combine, bool level_images, int chains,
-                int64_t bootstrap) {
+                int64_t bootstrap, int adapt_rounds, int pilot_round) {
                  int rows = int(grid.shape(0)), cols = int(grid.shape(1));
                  ToyTarget target(std::vector<double>(grid.data(), grid.data() + grid.size()), rows, cols,
                                   extra_dims);
                  MltConfig c = make_config(seed, 0, eps, large_step_prob, s1, s2, exchange_interval, combine,
-                                           level_images, chains, bootstrap);
+                                           level_images, chains, bootstrap, adapt_rounds, pilot_round);
                  new (self) PyToy{std::make_unique<ToyMetropolis>(target, c)};
              },
              nb::arg("grid"), nb::arg("extra_dims") = 0, nb::arg("seed") = 0, nb::arg("eps"),
              nb::arg("large_step_prob") = 0.3, nb::arg("s1") = 1.0 / 1024, nb::arg("s2") = 1.0 / 64,
              nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis", nb::arg("level_images") = false,
-             nb::arg("chains") = 256, nb::arg("bootstrap") = 0)
+             nb::arg("chains") = 256, nb::arg("bootstrap") = 0, nb::arg("adapt_rounds") = 0,
+             nb::arg("pilot_round") = 8)
         .def("bootstrap", [](PyToy& t) { return t.toy->bootstrap(); }, NoGil())
         .def("start_at",
              [](PyToy& t, In<float> x, double b) {
@@ -260,6 +285,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
           },
           nb::arg("I"), nb::arg("eps"), nb::arg("parity"), nb::arg("seed"),
           "One exchange sweep over N ladders; returns where[n, k] = the level whose state is now at k.");
+
+    m.attr("MAX_CHAINS") = kMaxChains;
 
     m.def("level_mixture_density",
           [](In<double> I, double b, In<double> eps, In<double> n) {

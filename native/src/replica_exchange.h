@@ -25,7 +25,8 @@ class ReplicaExchange {
   public:
     ReplicaExchange() = default;
     explicit ReplicaExchange(std::vector<double> eps) : eps_(std::move(eps)),
-        attempts_(eps_.size() > 1 ? eps_.size() - 1 : 0, 0), accepts_(attempts_.size(), 0) {}
+        attempts_(eps_.size() > 1 ? eps_.size() - 1 : 0, 0), accepts_(attempts_.size(), 0),
+        accept_prob_(attempts_.size(), 0.0) {}
 
     // New eps values for the same number of levels, keeping the counts and the storage.
     void set_eps(const std::vector<double>& eps) { eps_.assign(eps.begin(), eps.end()); }
@@ -43,6 +44,9 @@ class ReplicaExchange {
             // u in (0, 1], so log(u) is finite; NaN compares false and is rejected.
             double u = 1.0 - rng.uniform_double();
             ++attempts_[k];
+            // The acceptance probability itself, not the 0/1 outcome: a far less noisy
+            // estimate of the pair's rejection rate (non-reversible PT, Syed et al. 2021).
+            accept_prob_[k] += log_r >= 0.0 ? 1.0 : (log_r < 0.0 ? std::exp(log_r) : 0.0);
             if (log_r >= 0.0 || std::log(u) < log_r) {
                 ++accepts_[k];
                 std::swap(I[k], I[k + 1]);
@@ -55,12 +59,16 @@ class ReplicaExchange {
     void clear_counts() {
         std::fill(attempts_.begin(), attempts_.end(), 0);
         std::fill(accepts_.begin(), accepts_.end(), 0);
+        std::fill(accept_prob_.begin(), accept_prob_.end(), 0.0);
     }
     const std::vector<uint64_t>& accepts() const { return accepts_; }
+    // Per pair: the sum of the acceptance probabilities over its attempts.
+    const std::vector<double>& accept_probability_sums() const { return accept_prob_; }
 
   private:
     std::vector<double> eps_;
     std::vector<uint64_t> attempts_, accepts_;
+    std::vector<double> accept_prob_;
 };
 
 }  // namespace tempera

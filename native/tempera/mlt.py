@@ -28,6 +28,13 @@ from . import _core
 from .scene_data import SceneError
 
 MLT_ALGORITHMS = ("pssmlt", "remlt")
+MAX_CHAINS = _core.MAX_CHAINS
+MAX_ADAPT_ROUNDS = 20
+# The pilot that places the levels (adapt_rounds > 0): rounds of doubling length whose
+# total is about PILOT_SHARE of a sample budget (PILOT_ROUND_FOR_TIME generations in the
+# first round with a time budget). Its splats are discarded.
+PILOT_SHARE = 0.05
+PILOT_ROUND_FOR_TIME = 4
 COMBINE = ("mis", "level0")
 
 
@@ -74,10 +81,12 @@ def validate(settings) -> None:
         raise SceneError(f"mutation sizes need 0 < s1 <= s2 <= 0.5, got s1={s.s1}, s2={s.s2}")
     if s.exchange_interval < 0:
         raise SceneError(f"exchange interval must be 0 (never) or positive, got {s.exchange_interval}")
-    if s.chains <= 0:
-        raise SceneError(f"chains must be positive, got {s.chains}")
+    if not (0 < s.chains <= MAX_CHAINS):
+        raise SceneError(f"chains must lie in 1..{MAX_CHAINS} per worker, got {s.chains}")
     if s.bootstrap < 0:
         raise SceneError(f"bootstrap samples must be 0 (10 x chains) or positive, got {s.bootstrap}")
+    if not (0 <= s.adapt_rounds <= MAX_ADAPT_ROUNDS):
+        raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
     if s.algorithm in MLT_ALGORITHMS:
         ladder(s)
 
@@ -115,13 +124,32 @@ def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
 def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
     eps = ladder(settings)
     n_boot, proposals = budget(settings, pixels, num_workers)
-    return [_core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
+    try:
+        return [_make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot)
+                for w in range(num_workers)]
+    except ValueError as e:  # e.g. chains x max bounces beyond the memory bound
+        raise SceneError(str(e)) from None
+
+
+def pilot_round(settings, proposals: int, num_workers: int) -> int:
+    """Generations in the pilot's first round; the rounds double, so R rounds take
+    (2^R - 1) first rounds."""
+    rounds = settings.adapt_rounds
+    if rounds <= 0 or not proposals:
+        return PILOT_ROUND_FOR_TIME
+    generations = proposals / num_workers / settings.chains
+    return max(1, int(PILOT_SHARE * generations / (2 ** rounds - 1)))
+
+
+def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
+    return _core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
                                 proposals=proposals, eps=eps,
                                 large_step_prob=settings.large_step_prob, s1=settings.s1,
                                 s2=settings.s2, exchange_interval=settings.exchange_interval,
                                 combine=settings.combine, level_images=settings.level_images,
-                                chains=settings.chains, bootstrap=n_boot)
-            for w in range(num_workers)]
+                                chains=settings.chains, bootstrap=n_boot,
+                                adapt_rounds=settings.adapt_rounds,
+                                pilot_round=pilot_round(settings, proposals, num_workers))
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
@@ -216,7 +244,9 @@ def level_images(workers, width: int, height: int) -> np.ndarray | None:
             return None
         if p["b"] > 0:  # each level's estimate is linear in c_k = b + eps_k: exact
             eps = np.asarray(p["eps"], np.float64)
-            levels *= ((b_star + eps) / (p["b"] + eps))[:, None, None, None]
+            with np.errstate(invalid="ignore"):  # the independent level: c = infinity, factor 1
+                factor = np.where(np.isinf(eps), 1.0, (b_star + eps) / (p["b"] + eps))
+            levels *= factor[:, None, None, None]
         total = levels if total is None else total + levels
         steps += w.steps_per_level
     if total is None:
@@ -291,6 +321,10 @@ def stats(workers, elapsed: float) -> dict:
                               for e in per_level("effective_samples")],
         "rejected_proposals": total("rejected_proposals"),
         "independent_level": bool(per[0]["independent_level"]),
+        # Lambda from the frozen ladder's mean swap acceptance probabilities, and ~2 Lambda.
+        "barrier": (lam := float(sum(1 - p / a if a else 0.0 for p, a in
+                                     zip(per_pair("swap_accept_probability_sums"), attempts)))),
+        "recommended_levels": max(2, int(np.ceil(2 * lam))) if K > 1 else 1,
         "tempered_restarts": total("tempered_restarts"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),

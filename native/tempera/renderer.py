@@ -45,6 +45,7 @@ class RenderSettings:
     bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
+    adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:

@@ -164,3 +164,11 @@ def test_remlt_with_an_independent_top_matches_the_path_tracer(plane, plane_refe
         assert s["eps_over_b"][-1] == INF and s["tempered_restarts"] > 0
         runs.append(img)
     assert_matches(runs, *plane_reference, z_mean_sq=3.0)
+
+
+def test_level_images_with_the_independent_level_are_finite(plane):
+    img, s, r = render(plane, algorithm="remlt", levels=3, eps=(1.0, INF), seed=2, level_images=True)
+    levels = r.level_images()
+    assert np.isfinite(levels).all()
+    for k in range(3):
+        assert levels[k].mean() == pytest.approx(img.mean(), rel=0.2)

@@ -1,0 +1,106 @@
+"""Equal-time comparison of REMLT ladders against the path tracer and PSSMLT (issue 11).
+
+Renders every (scene, configuration, seed) at one wall-time budget, interleaved (seed by
+seed, configuration by configuration), so that a change in the machine's load spreads
+over all configurations alike, and reports the median relMSE against each scene's Cycles
+reference, as a ratio to Tempera PT's. Run it at one thread per render on a shared
+machine, in a shell that first does `echo -15 > /proc/self/autogroup`:
+
+    .venv/bin/python bench/ladder_compare.py --seconds 5 --seeds 8 --threads 1 \
+        --out bench/results/ladder_5s.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+from suite.renderers import load_reference, open_scene, render_tempera  # noqa: E402
+from tempera.image_io import read_exr  # noqa: E402
+from tempera.metrics import relative_mse  # noqa: E402
+
+SCENES = ("cornell_area", "caustic", "indirect_door", "glossy_interreflection", "veach-mis")
+# veach-mis is a public scene kept outside the repository (see the lead's shared scenes).
+EXTERNAL = {"veach-mis": ("shared/scenes/veach-mis/veach-mis.blend",
+                          "shared/scenes/veach-mis/cycles_reference.exr")}
+CONFIGS = {
+    "pt": ("pt", {}),
+    "pssmlt": ("pssmlt", {}),
+    "remlt": ("remlt", {}),                                        # eps = b (0, 1, 4, 16)
+    "remlt-ind": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf)}),
+    "remlt-ind2": ("remlt", {"levels": 2, "eps": (math.inf,)}),
+}
+
+
+def load(name: str, external_root: Path):
+    import bpy
+    from addon.export.render_depsgraph import export_for_render
+    if name in EXTERNAL:
+        blend, ref = (external_root / p for p in EXTERNAL[name])
+        bpy.ops.wm.open_mainfile(filepath=str(blend), load_ui=False)
+        data = export_for_render(bpy.context.scene)
+        pixels, channels, _ = read_exr(str(ref))
+        index = {c: i for i, c in enumerate(channels)}
+        mean = np.ascontiguousarray(pixels[..., [index[c] for c in "RGB"]])
+        var = (np.ascontiguousarray(pixels[..., [index[f"var.{c}"] for c in "RGB"]])
+               if "var.R" in index else None)
+        return data, mean, var
+    _, data = open_scene(name)
+    mean, var = load_reference(name)
+    return data, mean, var
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--seeds", type=int, default=8)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--scenes", nargs="+", default=list(SCENES))
+    p.add_argument("--configs", nargs="+", default=list(CONFIGS))
+    p.add_argument("--external-root", type=Path, default=ROOT.parents[1])
+    p.add_argument("--out", type=Path)
+    args = p.parse_args()
+    results = []
+    for name in args.scenes:
+        data, ref, ref_var = load(name, args.external_root)
+        for seed in range(args.seeds):
+            for config in args.configs:
+                algorithm, overrides = CONFIGS[config]
+                out = render_tempera(data, algorithm, args.seconds, seed, args.threads, dict(overrides))
+                err = relative_mse(out.image, ref, reference_variance=ref_var)
+                row = {"scene": name, "config": config, "seed": seed, "relmse": err,
+                       "wall": out.wall, "cpu": out.cpu,
+                       "mean_ratio": float(out.image.mean() / ref.mean()),
+                       **{k: out.stats.get(k) for k in ("spp", "acceptance", "swap_acceptance")}}
+                results.append(row)
+                print(json.dumps(row), flush=True)
+    if args.out:
+        args.out.write_text(json.dumps({"seconds": args.seconds, "threads": args.threads,
+                                        "seeds": args.seeds, "time": time.ctime(),
+                                        "results": results}, indent=1))
+    print(summary(results))
+
+
+def summary(results) -> str:
+    lines = ["| scene | " + " | ".join(f"{c} relMSE (x PT)" for c in CONFIGS) + " |",
+             "|---|" + "---|" * len(CONFIGS)]
+    for name in dict.fromkeys(r["scene"] for r in results):
+        med = {c: float(np.median([r["relmse"] for r in results
+                                   if r["scene"] == name and r["config"] == c]))
+               for c in CONFIGS if any(r["config"] == c and r["scene"] == name for r in results)}
+        pt = med.get("pt", float("nan"))
+        lines.append(f"| {name} | " + " | ".join(
+            f"{med[c]:.4g} ({med[c] / pt:.2f})" if c in med else "-" for c in CONFIGS) + " |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
