@@ -32,6 +32,8 @@ void MltConfig::validate() const {
                                     " per worker, got " + std::to_string(chains));
     if (bootstrap < 0) throw std::invalid_argument("bootstrap samples must be >= 0");
     if (adapt_rounds < 0 || adapt_rounds > 20) throw std::invalid_argument("adapt rounds must lie in 0..20");
+    if (!(target_acceptance >= 0.0 && target_acceptance < 1.0))
+        throw std::invalid_argument("the target acceptance must lie in [0, 1)");
     if (pilot_round < 1) throw std::invalid_argument("the pilot's first round needs at least one generation");
 }
 
@@ -72,6 +74,9 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     for (int l = 0; l < ladders_; ++l)
         ladder_rng_[l].seed(hash_key(config_.seed, uint64_t(config_.worker), kTagLadder),
                             uint64_t(l));
+    step_scale_.assign(K_, 1.f);
+    round_accept_.assign(K_, 0.0);
+    round_proposals_.assign(K_, 0.0);
     independent_.resize(K_);
     for (int k = 0; k < K_; ++k) independent_[k] = std::isinf(config_.eps_rel[k]);
     // The bootstrap streams through a bounded pool: its length costs time, not memory.
@@ -83,7 +88,8 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     ladder_I_.resize(K_);
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));
     set_levels(0.0);
-    if (K_ > 1 && config_.adapt_rounds > 0 && config_.exchange_interval > 0) {
+    bool adapt_steps = config_.target_acceptance > 0.0;
+    if (config_.adapt_rounds > 0 && ((K_ > 1 && config_.exchange_interval > 0) || adapt_steps)) {
         pilot_rounds_left_ = config_.adapt_rounds;
         pilot_length_ = pilot_end_ = config_.pilot_round;
     }
@@ -316,7 +322,21 @@ double ChainPopulation::adapt_ladder() {
 }
 
 void ChainPopulation::end_pilot_round() {
-    adapt_ladder();
+    if (K_ > 1 && config_.exchange_interval > 0) adapt_ladder();
+    if (config_.target_acceptance > 0.0) {
+        // Each finite level's step scale moves by exp(2 (acceptance - target)) per round, from
+        // the round's own acceptance; bounded by 1/64 and the torus wrap's limit.
+        for (int k = 0; k < K_; ++k) {
+            const LevelStats& st = stats_[k];
+            double n = double(st.proposals) - round_proposals_[k];
+            if (independent_[k] || !(n > 0)) continue;
+            double acceptance = (st.acceptance_sum - round_accept_[k]) / n;
+            double scale = step_scale_[k] * std::exp(2.0 * (acceptance - config_.target_acceptance));
+            step_scale_[k] = float(std::clamp(scale, 1.0 / 64.0, double(samples_.max_scale())));
+            round_accept_[k] = st.acceptance_sum;
+            round_proposals_[k] = double(st.proposals);
+        }
+    }
     if (--pilot_rounds_left_ > 0) {
         pilot_length_ *= 2;
         pilot_end_ += pilot_length_;
@@ -325,6 +345,8 @@ void ChainPopulation::end_pilot_round() {
     // The pilot's splats came from other levels: discard them; the chains stay where they are.
     pilot_generations_ = total_steps_ / ladders_;
     clear_estimates();
+    std::fill(round_accept_.begin(), round_accept_.end(), 0.0);
+    std::fill(round_proposals_.begin(), round_proposals_.end(), 0.0);
 }
 
 uint64_t ChainPopulation::tempered_restarts() const {

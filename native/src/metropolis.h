@@ -56,6 +56,9 @@ struct MltConfig {
     // then discarded (its uniform samples of I still refine b). 0 rounds: no pilot.
     int adapt_rounds = 0;
     int pilot_round = 8;
+    // With a pilot: each level's small-step scale moves toward this acceptance rate after
+    // every round (0: the sizes stay [s1, s2] at every level).
+    double target_acceptance = 0.0;
     int64_t bootstrap = 0;             // raised to at least 10 x chains
     uint64_t seed = 0;
     int worker = 0;
@@ -102,7 +105,11 @@ class ChainPopulation {
     int levels() const { return K_; }
     int ladders() const { return ladders_; }
     bool running() const { return running_; }
-    void begin_proposal(int c) { samples_.start_iteration(c, independent_[chains_[c].level]); }
+    void begin_proposal(int c) {
+        int k = chains_[c].level;
+        samples_.start_iteration(c, independent_[k], step_scale_[k]);
+    }
+    float step_scale(int level) const { return step_scale_[level]; }
     bool independent(int level) const { return independent_[level]; }
     float sample(int c, int dim) { return samples_.get(c, dim); }
     void prefetch(int c, int dim) const { samples_.prefetch(c, dim); }
@@ -210,6 +217,8 @@ class ChainPopulation {
     int64_t total_steps_ = 0;          // over all ladders, since the pilot
     void end_pilot_round();
     int pilot_rounds_left_ = 0;
+    std::vector<float> step_scale_;    // per level
+    std::vector<double> round_accept_, round_proposals_;  // the stats when the round began
     int64_t pilot_end_ = 0, pilot_length_ = 0, pilot_generations_ = 0;
     double barrier_ = std::nan("");
     bool running_ = false;

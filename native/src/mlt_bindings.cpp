@@ -31,7 +31,7 @@ Combine parse_combine(const std::string& s) {
 MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_step_prob, double s1,
                       double s2, int exchange_interval, const std::string& combine,
                       bool level_images, int chains, int64_t bootstrap, int adapt_rounds,
-                      int pilot_round) {
+                      int pilot_round, double target_acceptance) {
     MltConfig c;
     c.seed = seed;
     c.worker = worker;
@@ -46,6 +46,7 @@ MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_st
     c.bootstrap = bootstrap;
     c.adapt_rounds = adapt_rounds;
     c.pilot_round = pilot_round;
+    c.target_acceptance = target_acceptance;
     c.validate();
     return c;
 }
@@ -81,7 +82,7 @@ nb::ndarray<nb::numpy, const double> levels_view(const ChainPopulation& p) {
 nb::dict population_stats(const ChainPopulation& p) {
     nb::dict d;
     int K = p.levels();
-    nb::list proposals, accepted, acceptance, large, rejected, ess, eps, attempts, accepts;
+    nb::list proposals, accepted, acceptance, large, rejected, ess, eps, attempts, accepts, scales;
     uint64_t total_rejected = 0, total_proposals = 0;
     for (int k = 0; k < K; ++k) {
         const LevelStats& s = p.level_stats()[k];
@@ -92,6 +93,7 @@ nb::dict population_stats(const ChainPopulation& p) {
         rejected.append(s.rejected);
         ess.append(p.effective_samples(k));
         eps.append(p.mixture().levels() ? p.mixture().eps(k) : 0.0);
+        scales.append(p.step_scale(k));
         total_rejected += s.rejected;
         total_proposals += s.proposals;
     }
@@ -129,6 +131,7 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["b_sum_cube"] = p.b_sum_cube();
     d["bootstrap_rejected"] = p.bootstrap_rejected();
     d["eps"] = eps;
+    d["step_scale"] = scales;
     d["proposals"] = proposals;
     d["accepted"] = accepted;
     d["acceptance"] = acceptance;
@@ -172,20 +175,21 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t proposals,
                 In<double> eps, double large_step_prob, double s1, double s2, int exchange_interval,
                 const std::string& combine, bool level_images, int chains, int64_t bootstrap,
-                int adapt_rounds, int pilot_round) {
+                int adapt_rounds, int pilot_round, double target_acceptance) {
                  if (num_workers <= 0 || worker < 0 || worker >= num_workers)
                      throw std::invalid_argument("worker index out of range");
                  const Scene& sc = get_scene(scene);
                  MltConfig c = make_config(seed, worker, eps, large_step_prob, s1, s2, exchange_interval,
                                            combine, level_images, chains, bootstrap, adapt_rounds,
-                                           pilot_round);
+                                           pilot_round, target_acceptance);
                  new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers, proposals)};
              },
              nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("proposals"),
              nb::arg("eps"), nb::arg("large_step_prob") = 0.3, nb::arg("s1") = 1.0 / 1024,
              nb::arg("s2") = 1.0 / 64, nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis",
              nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0,
-             nb::arg("adapt_rounds") = 0, nb::arg("pilot_round") = 8)
+             nb::arg("adapt_rounds") = 0, nb::arg("pilot_round") = 8,
+             nb::arg("target_acceptance") = 0.0)
         .def("start", [](PyMlt& t) { return t.mlt->start(); }, NoGil())
         .def("intersect_done",
              [](PyMlt& t, In<int32_t> prim) { return t.wf().intersect_done(prim.data(), int(prim.size())); },
@@ -237,19 +241,20 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              [](PyToy* self, nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu> grid,
                 int extra_dims, uint64_t seed, In<double> eps, double large_step_prob, double s1, double s2,
                 int exchange_interval, const std::string& combine, bool level_images, int chains,
-                int64_t bootstrap, int adapt_rounds, int pilot_round) {
+                int64_t bootstrap, int adapt_rounds, int pilot_round, double target_acceptance) {
                  int rows = int(grid.shape(0)), cols = int(grid.shape(1));
                  ToyTarget target(std::vector<double>(grid.data(), grid.data() + grid.size()), rows, cols,
                                   extra_dims);
                  MltConfig c = make_config(seed, 0, eps, large_step_prob, s1, s2, exchange_interval, combine,
-                                           level_images, chains, bootstrap, adapt_rounds, pilot_round);
+                                           level_images, chains, bootstrap, adapt_rounds, pilot_round,
+                                           target_acceptance);
                  new (self) PyToy{std::make_unique<ToyMetropolis>(target, c)};
              },
              nb::arg("grid"), nb::arg("extra_dims") = 0, nb::arg("seed") = 0, nb::arg("eps"),
              nb::arg("large_step_prob") = 0.3, nb::arg("s1") = 1.0 / 1024, nb::arg("s2") = 1.0 / 64,
              nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis", nb::arg("level_images") = false,
              nb::arg("chains") = 256, nb::arg("bootstrap") = 0, nb::arg("adapt_rounds") = 0,
-             nb::arg("pilot_round") = 8)
+             nb::arg("pilot_round") = 8, nb::arg("target_acceptance") = 0.0)
         .def("bootstrap", [](PyToy& t) { return t.toy->bootstrap(); }, NoGil())
         .def("start_at",
              [](PyToy& t, In<float> x, double b) {

@@ -60,6 +60,8 @@ class PrimarySamplePool {
         step_sigma_ = float(p.s2 * std::sqrt(l2 > 0 ? (1.0 - std::exp(-l2)) / l2 : 1.0));
     }
     int chains() const { return int(state_.size()); }
+    // The largest step scale: the wrap onto the torus needs offsets of at most 1/2.
+    float max_scale() const { return 0.5f / s2_; }
     int max_dims() const { return max_dims_; }
 
     // Chain c at iteration 0, at the point of bootstrap sample `init_key`, with its own stream.
@@ -76,8 +78,10 @@ class PrimarySamplePool {
     }
 
     // always_large: the chain sits at the independent level, where every step is a fresh point.
-    void start_iteration(int c, bool always_large = false) {
+    // scale: its level's small-step size, as a multiple of [s1, s2] (at most max_scale()).
+    void start_iteration(int c, bool always_large = false, float scale = 1.f) {
         ChainState& s = state_[c];
+        s.scale = scale;
         ++s.iteration;
         s.touched_end = 0;
         s.large = large_step_prob_ > 0 && s.rng.uniform_double() < large_step_prob_;
@@ -101,7 +105,7 @@ class PrimarySamplePool {
             // The common case: the current state read it too. Both candidates are cheap,
             // and selecting avoids a branch the random large steps would mispredict.
             float fresh = float(bits >> 8) * 0x1p-24f;
-            float moved = kelemen_step(bits, v);
+            float moved = kelemen_step(bits, v, s.scale);
             v = (s.large || stamp < s.last_large) ? fresh : moved;
         } else if (s.large || stamp < s.last_large) {
             // A large step draws afresh; so does a coordinate not read since the last
@@ -109,7 +113,7 @@ class PrimarySamplePool {
             // to a uniform point leave it uniform.
             v = float(bits >> 8) * 0x1p-24f;
         } else {
-            v = perturb(s.rng, bits, v, it - stamp);
+            v = perturb(s.rng, bits, v, it - stamp, s.scale);
         }
         x.value = v;
         x.stamp = it;
@@ -163,17 +167,18 @@ class PrimarySamplePool {
         int32_t iteration = 0, last_large = 0;
         int32_t touched_end = 0;  // coordinates [0, touched_end) may need restoring
         bool large = false;
+        float scale = 1.f;        // this iteration's small-step scale (its level's)
     };
     Coordinate* block(int c) { return coords_.data() + size_t(c) * max_dims_; }
 
     // Kelemen's exponential offset: magnitude s2 * exp(-ln(s2/s1) u), in [s1, s2], random
     // sign, wrapped onto the unit torus so the proposal stays symmetric. The exponential
     // comes from a table: one call per coordinate per proposal made expf a hot spot.
-    float kelemen_step(uint32_t bits, float v) const {
+    float kelemen_step(uint32_t bits, float v, float scale) const {
         // Bits 31..22 pick the cell, 21..1 the position in it, bit 0 the sign.
         uint32_t cell = bits >> 22;
         float frac = float((bits >> 1) & 0x1fffffu) * 0x1p-21f;
-        float offset = exp_table_[cell] + frac * (exp_table_[cell + 1] - exp_table_[cell]);
+        float offset = scale * (exp_table_[cell] + frac * (exp_table_[cell + 1] - exp_table_[cell]));
         // The sign goes straight into the float's sign bit, and the wrap (|offset| <= 0.5,
         // so one add or subtract of 1 suffices) uses selects: random signs would make
         // branches mispredict half the time.
@@ -183,18 +188,18 @@ class PrimarySamplePool {
         return std::min(w, kOneMinusEpsilon);  // -tiny + 1 rounds to 1
     }
     // `owed` > 1 small steps, the first drawn from `bits`.
-    float perturb(Rng& rng, uint32_t bits, float v, int32_t owed) const {
+    float perturb(Rng& rng, uint32_t bits, float v, int32_t owed, float scale) const {
         // More than 16 owed steps are replaced by their sum's Gaussian limit (same variance):
         // close enough for a coordinate the current state does not use, and O(1) to draw.
         constexpr int32_t kExactSteps = 16;
         if (owed <= kExactSteps) {
-            v = kelemen_step(bits, v);
-            for (int32_t i = 1; i < owed; ++i) v = kelemen_step(rng.next_u32(), v);
+            v = kelemen_step(bits, v, scale);
+            for (int32_t i = 1; i < owed; ++i) v = kelemen_step(rng.next_u32(), v, scale);
             return v;
         }
         double u1 = 1.0 - double(bits) * 0x1p-32, u2 = rng.uniform_double();
         double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-        double w = double(v) + g * double(step_sigma_) * std::sqrt(double(owed));
+        double w = double(v) + g * double(step_sigma_ * scale) * std::sqrt(double(owed));
         w -= std::floor(w);
         float f = float(w);
         return f < 1.f ? f : kOneMinusEpsilon;  // a value that rounds up to 1 stays below it

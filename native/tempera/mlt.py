@@ -87,6 +87,8 @@ def validate(settings) -> None:
         raise SceneError(f"bootstrap samples must be 0 (10 x chains) or positive, got {s.bootstrap}")
     if not (0 <= s.adapt_rounds <= MAX_ADAPT_ROUNDS):
         raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
+    if not (0.0 <= s.target_acceptance < 1.0):
+        raise SceneError(f"target acceptance must lie in [0, 1), got {s.target_acceptance}")
     if s.algorithm in MLT_ALGORITHMS:
         ladder(s)
 
@@ -149,7 +151,8 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 combine=settings.combine, level_images=settings.level_images,
                                 chains=settings.chains, bootstrap=n_boot,
                                 adapt_rounds=settings.adapt_rounds,
-                                pilot_round=pilot_round(settings, proposals, num_workers))
+                                pilot_round=pilot_round(settings, proposals, num_workers),
+                                target_acceptance=settings.target_acceptance)
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
@@ -267,8 +270,9 @@ def progress(workers) -> float:
     return float(min(fractions)) if fractions else 0.0
 
 
-def stats(workers, elapsed: float) -> dict:
-    """Metropolis statistics merged over workers; see the native population_stats."""
+def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
+    """Metropolis statistics merged over workers; see the native population_stats.
+    s2: the settings' largest small step, for the per-level step sizes."""
     per = [w.stats() for w in workers]
     K = per[0]["levels"]
     elapsed = max(elapsed, 1e-9)
@@ -325,6 +329,8 @@ def stats(workers, elapsed: float) -> dict:
         "barrier": (lam := float(sum(1 - p / a if a else 0.0 for p, a in
                                      zip(per_pair("swap_accept_probability_sums"), attempts)))),
         "recommended_levels": max(2, int(np.ceil(2 * lam))) if K > 1 else 1,
+        # Each level's largest small step (s2 times its adapted scale), averaged over workers.
+        "step_size": [float(np.mean([p["step_scale"][k] for p in per])) * s2 for k in range(K)],
         "tempered_restarts": total("tempered_restarts"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),

@@ -46,6 +46,7 @@ class RenderSettings:
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
     adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
+    target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -268,7 +269,7 @@ class Renderer:
         elapsed = max(self.elapsed, 1e-9)
         traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
-        extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
+        extra = mlt.stats(self.workers, elapsed, self.settings.s2) if self.is_mlt else {}
         return {
             **extra,
             "algorithm": self.settings.algorithm,

@@ -135,3 +135,33 @@ def test_the_renderer_adapts_within_its_budget(tmp_path):
         s["swap_attempts"])])
     # (Without the pilot the same ladder spreads 0.15 .. 0.02.)
     assert rej.max() - rej.min() < 0.05, rej
+
+
+def test_step_sizes_move_toward_the_target_acceptance_and_stay_unbiased():
+    grid = np.full((4, COLS), 0.3)
+    grid[:, BRIGHT] = 4.0
+    truth = grid.mean()
+    eps = np.array([0.0, 1.0, 4.0, INF])
+    plain = _core.ToyMetropolis(grid, seed=0, eps=eps, chains=64 * 4, s2=1 / 64)
+    assert plain.bootstrap()
+    plain.run(200)
+    before = plain.stats()["acceptance"]
+    totals = []
+    for seed in range(10):
+        toy = _core.ToyMetropolis(grid, seed=seed, eps=eps, chains=64 * 4, s2=1 / 64,
+                                  adapt_rounds=5, pilot_round=8, target_acceptance=0.5)
+        assert toy.bootstrap()
+        toy.run(8 * 31 + 300)
+        s = toy.stats()
+        totals.append(column_integrals(toy).sum())
+    # Small steps on a smooth target accept nearly everything; larger ones bring every
+    # finite level nearer the target. This target is too smooth to reach it: even the
+    # largest steps the torus allows (scale 0.5 / s2 = 32) accept 0.64 at level 0.
+    # (The independent level accepts all, by construction, and keeps its scale.)
+    assert min(before[:3]) > 0.8, before
+    assert s["acceptance"][0] < before[0] - 0.15, (s["acceptance"], before)
+    assert all(abs(a - 0.5) < abs(b - 0.5) - 0.05 for a, b in zip(s["acceptance"][:3], before)), \
+        (s["acceptance"], before)
+    assert all(sc > 1.0 for sc in s["step_scale"][:3]) and s["step_scale"][3] == 1.0
+    mean, err = mean_and_error(totals)
+    assert abs(mean - truth) < 5 * err, (mean, err, truth)
