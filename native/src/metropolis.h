@@ -110,8 +110,18 @@ class ChainPopulation {
         samples_.start_iteration(c, independent_[k], step_scale_[k]);
     }
     float step_scale(int level) const { return step_scale_[level]; }
+    // True when ladder l's coming step ends in an exchange sweep that includes the pair
+    // (K-2, K-1): then its independent level's proposal must be independent of the past
+    // (a restart offers it to level K-2); at other steps it may be stratified.
+    bool top_pair_exchanges_next(int l) const {
+        int interval = config_.exchange_interval;
+        int64_t t = ladder_steps_[l] + 1;
+        return K_ > 1 && interval > 0 && t % interval == 0 &&
+               int((t / interval) & 1) == ((K_ - 2) & 1);
+    }
     bool independent(int level) const { return independent_[level]; }
     float sample(int c, int dim) { return samples_.get(c, dim); }
+    void set_sample(int c, int dim, float value) { samples_.set(c, dim, value); }
     void prefetch(int c, int dim) const { samples_.prefetch(c, dim); }
     int level_of(int c) const { return chains_[c].level; }
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }

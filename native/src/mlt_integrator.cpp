@@ -20,6 +20,8 @@ MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int nu
       ready_(population_.num_chains(), 0), camera_(population_.num_chains()),
       order_(population_.num_chains()), tile_(population_.num_chains()),
       wavefront_(scene, population_.num_chains(), *this) {
+    int64_t pixels = int64_t(scene.camera.width) * scene.camera.height;
+    stratified_offset_ = int64_t(hash_key(config.seed, uint64_t(config.worker), 0x57a7ull) % uint64_t(pixels));
     if (proposals > 0) {
         int64_t share = (proposals + num_workers - 1) / num_workers;
         int64_t chains = population_.num_chains();
@@ -59,6 +61,13 @@ int MltIntegrator::begin_generation() {
     for (int c = 0; c < n; ++c) {
         if (c + 4 < n) population_.prefetch(c + 4, 0);
         population_.begin_proposal(c);
+        int level = population_.level_of(c);
+        if (population_.independent(level) && !population_.top_pair_exchanges_next(c / population_.levels())) {
+            int64_t pixels = int64_t(cam.width) * cam.height;
+            int64_t p = (stratified_offset_ + stratified_next_++) % pixels;
+            population_.set_sample(c, kDimPixelX, (float(p % cam.width) + 0.5f) / float(cam.width));
+            population_.set_sample(c, kDimPixelY, (float(p / cam.width) + 0.5f) / float(cam.height));
+        }
         int x, y;
         camera_[c] = camera_sample([this, c](int dim) { return population_.sample(c, dim); }, x, y);
         tile_[c] = (y / kTile) * tiles_x + x / kTile;  // kTile is a power of two: shifts

@@ -16,6 +16,13 @@
 // position uniformly over the image, and the filter dimensions use the path tracer's
 // Blackman-Harris PixelFilter, so a small step moves the path across the film smoothly.
 // A generation's camera rays start in film-tile order, for embree's sake (begin_generation).
+//
+// The independent level's fresh points choose their pixel from a rotated sweep over the
+// film rather than at random, as the path tracer gives every pixel its share (random
+// pixels cost 1.7x the path tracer's variance per path on cornell_area): marginally still
+// uniform, so the splats stay unbiased. A point that an exchange will offer to the level
+// below must be independent of that level's past, which a sweep is not: at the steps whose
+// exchange sweep includes the top pair, the independent level draws its pixel at random.
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -63,6 +70,10 @@ class MltIntegrator final : public PathSource {
     Phase phase_ = Phase::Bootstrap;
     int64_t generation_budget_ = -1;  // -1: unlimited
     int64_t next_boot_ = 0;
+    // The independent level's stratified film positions: sample n of this worker goes to
+    // pixel (offset + n) mod pixels, the offset uniform per worker (Cranley-Patterson), so
+    // every pixel's expected count is the same and the counts differ by at most one.
+    int64_t stratified_next_ = 0, stratified_offset_ = 0;
     std::vector<int64_t> slot_sample_;  // bootstrap: the sample each slot traces
     std::vector<uint64_t> slot_key_;
     std::vector<uint8_t> ready_;        // chains: the slot has not started this generation

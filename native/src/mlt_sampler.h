@@ -120,6 +120,12 @@ class PrimarySamplePool {
         return v;
     }
 
+    // Sets coordinate `dim` of chain c's proposal (read it first, so that a rejection restores it).
+    void set(int c, int dim, float value) {
+        get(c, dim);
+        if (dim < max_dims_) coords_[size_t(c) * max_dims_ + dim].value = value;
+    }
+
     void accept(int c) {
         ChainState& s = state_[c];
         if (s.large) s.last_large = s.iteration;

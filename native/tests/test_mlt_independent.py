@@ -152,8 +152,13 @@ def test_the_independent_level_alone_is_the_path_tracer(plane, plane_reference):
     pt = Renderer(plane, RenderSettings(spp=64, threads=1, seed=0))
     assert pt.run().samples == 64 * pixels
     assert_matches(runs, *plane_reference)
-    # (Its noise is not the path tracer's: the chains choose pixels at random, so a pixel's
-    # path count varies where the path tracer gives every pixel exactly spp paths.)
+    # Its noise is the path tracer's too: the independent level sweeps the film (a rotated
+    # sweep, so every pixel gets its 64 paths here). With pixels drawn at random instead,
+    # this ratio was 150: the lit plane's per-pixel noise is mostly the path count's.
+    pt_runs = [Renderer(plane, RenderSettings(spp=64, threads=1, seed=s)).run().image[..., :3]
+               for s in SEEDS]
+    ratio = np.var(runs, axis=0, ddof=1).mean() / np.var(pt_runs, axis=0, ddof=1).mean()
+    assert 0.6 < ratio < 1.6, ratio
 
 
 def test_remlt_with_an_independent_top_matches_the_path_tracer(plane, plane_reference):
