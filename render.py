@@ -55,6 +55,9 @@ def parse_args(argv, scene_from_blender: bool):
     mlt.add_argument("--combine", choices=["mis", "level0"],
                      help="remlt: combine all levels by MIS, or render from level 0 alone")
     mlt.add_argument("--chains", type=int, metavar="N", help="chains per worker")
+    mlt.add_argument("--independent-level", action="store_true", default=None, help="remlt: the hottest level samples independently (eps = inf), as the path tracer; --eps inf does so explicitly")
+    mlt.add_argument("--adapt-rounds", type=int, metavar="R", help="remlt: pilot rounds (~5%% of the samples, discarded) that place the levels at equal swap rejection")
+    mlt.add_argument("--target-acceptance", type=float, metavar="A", help="remlt, with --adapt-rounds: each level's step size moves toward this acceptance (0: off)")
     mlt.add_argument("--write-levels", metavar="PATH",
                      help="remlt: also write each level's own estimate, PATH with _level<k> "
                           "before the extension (EXR)")
@@ -94,7 +97,8 @@ def overrides(args) -> dict:
              "max_bounces": args.max_depth, "levels": args.levels, "eps_ratio": args.eps_ratio,
              "eps": tuple(args.eps) if args.eps else None,
              "exchange_interval": args.exchange_interval, "large_step_prob": args.large_step,
-             "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains}
+             "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains,
+             "independent_level": args.independent_level, "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance}
     if args.write_levels:
         given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}
@@ -195,7 +199,8 @@ def metropolis_summary(stats) -> str:
     return (f"  b = {stats['b']:.6g} +- {stats['b_stderr']:.2g}; "
             f"{stats['mutations_per_second'] / 1e6:.2f} M mutations/s; acceptance per level "
             f"[{levels}]; swap acceptance per pair [{swaps}]; effective samples per level "
-            f"[{ess_text}]" + (f"; {stats['message']}" if stats.get("message") else ""))
+            f"[{ess_text}]; barrier {stats.get('barrier', 0):.2f}, {stats.get('tempered_restarts', 0)} restarts, {stats.get('round_trips_per_second', 0):.0f} round trips/s"
+            + (f"; {stats['message']}" if stats.get("message") else ""))
 
 
 def write_level_images(pattern, renderer, metadata):

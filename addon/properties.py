@@ -87,6 +87,22 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
         description="REMLT: each level adds this many times more uniform mass than the one "
                     "below it. Larger ratios reach a flat top level with fewer levels, but "
                     "adjacent levels overlap less and swap less often")
+    independent_level: BoolProperty(
+        name="Independent Top Level", default=False,
+        description="REMLT: the hottest level draws every path afresh, exactly as the path "
+                    "tracer does, and hands fresh paths down the ladder as restarts. Costs "
+                    "one level's share of the paths; on scenes the path tracer handles well "
+                    "it keeps REMLT near the path tracer")
+    adapt_rounds: IntProperty(
+        name="Ladder Pilot Rounds", default=0, min=0, max=20, soft_max=6,
+        description="REMLT: rounds of a short pilot (about 5% of the samples, discarded) "
+                    "that moves the levels so that every pair swaps equally often. 0 keeps "
+                    "the Relaxation Ratio's ladder")
+    target_acceptance: FloatProperty(
+        name="Target Acceptance", default=0.0, min=0.0, max=0.95, subtype='FACTOR',
+        description="REMLT, with pilot rounds: each level's mutation size moves toward this "
+                    "acceptance rate during the pilot (0 keeps the sizes below). Larger "
+                    "mutations explore further but are rejected more often")
     exchange_interval: IntProperty(
         name="Exchange Interval", default=1, min=0, soft_max=64,
         description="REMLT: generations between swap attempts of adjacent levels; 0 never "

@@ -37,6 +37,9 @@ CONFIGS = {
     "remlt": ("remlt", {}),                                        # eps = b (0, 1, 4, 16)
     "remlt-ind": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf)}),
     "remlt-ind2": ("remlt", {"levels": 2, "eps": (math.inf,)}),
+    "remlt-ind-adapt": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf), "adapt_rounds": 4}),
+    "remlt-ind-steps": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf), "adapt_rounds": 4,
+                                  "target_acceptance": 0.5}),
 }
 
 
@@ -90,15 +93,16 @@ def main() -> None:
 
 
 def summary(results) -> str:
-    lines = ["| scene | " + " | ".join(f"{c} relMSE (x PT)" for c in CONFIGS) + " |",
-             "|---|" + "---|" * len(CONFIGS)]
+    configs = list(dict.fromkeys(r["config"] for r in results))
+    lines = ["| scene | " + " | ".join(f"{c} relMSE (x PT)" for c in configs) + " |",
+             "|---|" + "---|" * len(configs)]
     for name in dict.fromkeys(r["scene"] for r in results):
         med = {c: float(np.median([r["relmse"] for r in results
                                    if r["scene"] == name and r["config"] == c]))
-               for c in CONFIGS if any(r["config"] == c and r["scene"] == name for r in results)}
+               for c in configs if any(r["config"] == c and r["scene"] == name for r in results)}
         pt = med.get("pt", float("nan"))
         lines.append(f"| {name} | " + " | ".join(
-            f"{med[c]:.4g} ({med[c] / pt:.2f})" if c in med else "-" for c in CONFIGS) + " |")
+            f"{med[c]:.4g} ({med[c] / pt:.2f})" if c in med else "-" for c in configs) + " |")
     return "\n".join(lines)
 
 

@@ -290,6 +290,11 @@ void ChainPopulation::step_ladder(int l) {
             chains_[at[k]].level = k;
             chains_[at[k + 1]].level = k + 1;
         });
+        // Round trips: a chain back at the bottom whose last end was the top.
+        Chain& bottom = chains_[at[0]];
+        if (bottom.last_end == 1) ++round_trips_;
+        bottom.last_end = 0;
+        chains_[at[K_ - 1]].last_end = 1;
     }
 }
 
@@ -298,6 +303,7 @@ void ChainPopulation::clear_estimates() {
     for (LevelStats& s : stats_) s = LevelStats{};
     for (SlotBatch& b : batch_) b = SlotBatch{};
     exchange_.clear_counts();
+    round_trips_ = 0;
     total_steps_ = 0;
     // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
 }

@@ -164,6 +164,8 @@ class ChainPopulation {
     const uint64_t* b_batch_counts() const { return b_batch_n_; }
     // Swaps accepted into the level below the independent one: tempered restarts.
     uint64_t tempered_restarts() const;
+    // Chains that went from level 0 to the hottest level and back, since the estimates began.
+    uint64_t round_trips() const { return round_trips_; }
     int64_t bootstrap_used() const { return boot_used_; }
     uint64_t bootstrap_rejected() const { return boot_rejected_; }
     const std::vector<LevelStats>& level_stats() const { return stats_; }
@@ -180,6 +182,7 @@ class ChainPopulation {
     struct Chain {
         PathValue current, proposal;
         int level = 0;                 // where exchanges have put it in its ladder
+        int8_t last_end = -1;          // the last end of the ladder it visited: 0 bottom, 1 top
     };
     struct SlotBatch {                 // per (ladder, level): does not move with a swap
         double sum[kBatchScales] = {};
@@ -226,6 +229,7 @@ class ChainPopulation {
     std::vector<int64_t> ladder_steps_;
     int64_t total_steps_ = 0;          // over all ladders, since the pilot
     void end_pilot_round();
+    uint64_t round_trips_ = 0;
     int pilot_rounds_left_ = 0;
     std::vector<float> step_scale_;    // per level
     std::vector<double> round_accept_, round_proposals_;  // the stats when the round began

@@ -150,6 +150,7 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["b_batch_sums"] = batch_sums;
     d["b_batch_counts"] = batch_counts;
     d["tempered_restarts"] = p.tempered_restarts();
+    d["round_trips"] = p.round_trips();
     d["independent_level"] = K > 0 && p.independent(K - 1);
     d["message"] = p.message();
     return d;

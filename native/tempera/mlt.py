@@ -38,12 +38,17 @@ PILOT_ROUND_FOR_TIME = 4
 COMBINE = ("mis", "level0")
 
 
-def eps_ladder(levels: int, eps_ratio: float, eps=None) -> np.ndarray:
+def eps_ladder(levels: int, eps_ratio: float, eps=None, independent: bool = False) -> np.ndarray:
     """eps_k / b for k = 0..levels-1; eps_0 = 0.
 
-    eps: explicit values for levels 1..K-1 (or all K values, the first being 0).
-    Otherwise geometric: eps_k = eps_ratio^(k-1) for k >= 1.
+    eps: explicit values for levels 1..K-1 (or all K values, the first being 0); inf as the
+    last is the independent level. Otherwise geometric: eps_k = eps_ratio^(k-1) for k >= 1,
+    and with `independent` the last level is eps = inf instead (one level: that level alone).
     """
+    if independent and eps is None:
+        base = eps_ladder(levels, eps_ratio)
+        base[-1] = np.inf
+        return base
     if levels < 1:
         raise SceneError(f"levels must be at least 1, got {levels}")
     if eps is not None:
@@ -96,7 +101,7 @@ def validate(settings) -> None:
 def ladder(settings) -> np.ndarray:
     if settings.algorithm == "pssmlt":
         return np.zeros(1)  # PSSMLT: the one-level ladder, eps_0 = 0
-    return eps_ladder(settings.levels, settings.eps_ratio, settings.eps)
+    return eps_ladder(settings.levels, settings.eps_ratio, settings.eps, settings.independent_level)
 
 
 # The bootstrap's error in b is a global brightness error that no number of mutations
@@ -332,6 +337,7 @@ def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
         # Each level's largest small step (s2 times its adapted scale), averaged over workers.
         "step_size": [float(np.mean([p["step_scale"][k] for p in per])) * s2 for k in range(K)],
         "tempered_restarts": total("tempered_restarts"),
+        "round_trips_per_second": total("round_trips") / elapsed,
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }

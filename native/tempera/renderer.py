@@ -45,6 +45,7 @@ class RenderSettings:
     bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
+    independent_level: bool = False  # remlt: the hottest level is eps = inf (mlt.py)
     adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
     target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
