@@ -40,6 +40,10 @@ CONFIGS = {
     "remlt-ind-adapt": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf), "adapt_rounds": 4}),
     "remlt-ind-steps": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf), "adapt_rounds": 4,
                                   "target_acceptance": 0.5}),
+    "remlt-share50": ("remlt", {"levels": 4, "independent_level": True, "adapt_rounds": 4,
+                                "independent_share": 0.5}),
+    "remlt-share75": ("remlt", {"levels": 4, "independent_level": True, "adapt_rounds": 4,
+                                "independent_share": 0.75}),
 }
 
 

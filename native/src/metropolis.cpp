@@ -34,6 +34,10 @@ void MltConfig::validate() const {
     if (adapt_rounds < 0 || adapt_rounds > 20) throw std::invalid_argument("adapt rounds must lie in 0..20");
     if (!(target_acceptance >= 0.0 && target_acceptance < 1.0))
         throw std::invalid_argument("the target acceptance must lie in [0, 1)");
+    if (extra_independent < 0 || extra_independent > 1024)
+        throw std::invalid_argument("extra independent points must lie in 0..1024 per ladder step");
+    if (extra_independent > 0 && !std::isinf(eps_rel.back()))
+        throw std::invalid_argument("extra independent points need an independent top level (eps = infinity)");
     if (pilot_round < 1) throw std::invalid_argument("the pilot's first round needs at least one generation");
 }
 
@@ -103,8 +107,14 @@ uint64_t ChainPopulation::chain_key(int c) const {
 }
 
 void ChainPopulation::set_levels(double b) {
-    std::vector<double> eps(K_), n(K_, 1.0);  // every level records the same number of steps
-    for (int k = 0; k < K_; ++k) eps[k] = independent_[k] ? config_.eps_rel[k] : config_.eps_rel[k] * b;
+    // Every level records one sample per ladder step; the independent one 1 + extra.
+    std::vector<double> eps(K_), n(K_, 1.0);
+    n[K_ - 1] += config_.extra_independent;
+    level_share_.resize(K_);
+    for (int k = 0; k < K_; ++k) {
+        eps[k] = independent_[k] ? config_.eps_rel[k] : config_.eps_rel[k] * b;
+        level_share_[k] = 1.0 / n[k];
+    }
     mixture_.set(b, eps, n);
     exchange_.set_eps(eps);
 }
@@ -203,7 +213,8 @@ void ChainPopulation::splat(int level, const PathValue& v, double weight) {
         film_.add(v.pixel, v.radiance, weight * mixture_.level_weight(0, v.I), weight / f);
     }
     if (film_.keeps_levels())
-        film_.add_level(level, v.pixel, v.radiance, weight * mixture_.level_weight(level, v.I));
+        film_.add_level(level, v.pixel, v.radiance,
+                        weight * level_share_[level] * mixture_.level_weight(level, v.I));
 }
 
 void ChainPopulation::record_h(int c, double h) {
@@ -274,6 +285,23 @@ void ChainPopulation::step_chain(int c) {
     }
 }
 
+void ChainPopulation::record_extra(const PathValue& v) {
+    if (!running_) return;
+    int k = K_ - 1;
+    ++b_samples_;
+    ++b_batch_n_[extra_samples_ % kBBatches];
+    if (v.valid()) {
+        b_sum_ += v.I;
+        b_sq_ += v.I * v.I;
+        b_cube_ += v.I * v.I * v.I;
+        b_batch_sum_[extra_samples_ % kBBatches] += v.I;
+        splat(k, v, 1.0);
+    } else {
+        ++stats_[k].rejected;
+    }
+    ++extra_samples_;
+}
+
 void ChainPopulation::step_ladder(int l) {
     if (!running_) return;
     int32_t* at = &at_level_[size_t(l) * K_];
@@ -304,6 +332,7 @@ void ChainPopulation::clear_estimates() {
     for (SlotBatch& b : batch_) b = SlotBatch{};
     exchange_.clear_counts();
     round_trips_ = 0;
+    extra_samples_ = 0;
     total_steps_ = 0;
     // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
 }

@@ -59,6 +59,10 @@ struct MltConfig {
     // With a pilot: each level's small-step scale moves toward this acceptance rate after
     // every round (0: the sizes stay [s1, s2] at every level).
     double target_acceptance = 0.0;
+    // Extra independent points per ladder step, beyond the top chain's own one: the
+    // independent level's share of the paths (it needs an independent top level). They
+    // count as n_top = 1 + extra in the balance heuristic.
+    int extra_independent = 0;
     int64_t bootstrap = 0;             // raised to at least 10 x chains
     uint64_t seed = 0;
     int worker = 0;
@@ -125,6 +129,10 @@ class ChainPopulation {
     void prefetch(int c, int dim) const { samples_.prefetch(c, dim); }
     int level_of(int c) const { return chains_[c].level; }
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
+    // One of the extra independent points (a fresh uniform point, evaluated to v).
+    void record_extra(const PathValue& v);
+    int extra_independent() const { return config_.extra_independent; }
+    uint64_t extra_samples() const { return extra_samples_; }
     void step_ladder(int l);
     void step() {
         for (int l = 0; l < ladders_; ++l) {
@@ -230,6 +238,8 @@ class ChainPopulation {
     int64_t total_steps_ = 0;          // over all ladders, since the pilot
     void end_pilot_round();
     uint64_t round_trips_ = 0;
+    uint64_t extra_samples_ = 0;
+    std::vector<double> level_share_;  // 1 / n_k: a level's own image is normalised per step
     int pilot_rounds_left_ = 0;
     std::vector<float> step_scale_;    // per level
     std::vector<double> round_accept_, round_proposals_;  // the stats when the round began

@@ -12,20 +12,27 @@ int max_path_dims(const Scene& scene) {
 }
 }  // namespace
 
+namespace {
+int slots_of(const ChainPopulation& p) { return p.num_chains() + p.extra_independent() * p.ladders(); }
+constexpr uint64_t kTagExtra = 0xe7a3ull;
+}  // namespace
+
 MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
                              int64_t proposals)
     : scene_(scene),
       population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene)),
-      slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
-      ready_(population_.num_chains(), 0), camera_(population_.num_chains()),
-      order_(population_.num_chains()), tile_(population_.num_chains()),
-      wavefront_(scene, population_.num_chains(), *this) {
+      slot_sample_(slots_of(population_)), slot_key_(slots_of(population_)),
+      ready_(slots_of(population_), 0), camera_(slots_of(population_)),
+      order_(slots_of(population_)), tile_(slots_of(population_)),
+      extras_(slots_of(population_) - population_.num_chains()),
+      wavefront_(scene, slots_of(population_), *this) {
     int64_t pixels = int64_t(scene.camera.width) * scene.camera.height;
     stratified_offset_ = int64_t(hash_key(config.seed, uint64_t(config.worker), 0x57a7ull) % uint64_t(pixels));
+    config_seed_key_ = hash_key(config.seed, uint64_t(config.worker), kTagExtra);
     if (proposals > 0) {
         int64_t share = (proposals + num_workers - 1) / num_workers;
-        int64_t chains = population_.num_chains();
-        generation_budget_ = std::max<int64_t>(1, (share + chains - 1) / chains);
+        int64_t paths = population_.num_chains() + extras_;  // per generation
+        generation_budget_ = std::max<int64_t>(1, (share + paths - 1) / paths);
     }
 }
 
@@ -73,8 +80,16 @@ int MltIntegrator::begin_generation() {
         tile_[c] = (y / kTile) * tiles_x + x / kTile;  // kTile is a power of two: shifts
         ++tile_start_[size_t(tile_[c]) + 1];
     }
+    for (int e = 0; e < extras_; ++e) {
+        int slot = n + e, x, y;
+        camera_[slot] = begin_extra(slot);
+        x = camera_[slot].pixel % cam.width;
+        y = camera_[slot].pixel / cam.width;
+        tile_[slot] = (y / kTile) * tiles_x + x / kTile;
+        ++tile_start_[size_t(tile_[slot]) + 1];
+    }
     for (int t = 0; t < tiles; ++t) tile_start_[t + 1] += tile_start_[t];
-    for (int c = 0; c < n; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
+    for (int c = 0; c < n + extras_; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
     std::fill(ready_.begin(), ready_.end(), uint8_t(1));
     return wavefront_.start(order_.data());
 }
@@ -107,6 +122,22 @@ int MltIntegrator::advance() {
     return 0;
 }
 
+CameraSample MltIntegrator::begin_extra(int slot) {
+    // A fresh point from its key, its pixel from the independent level's sweep: these
+    // points are never offered to another level, so all of them may be swept.
+    uint64_t key = hash_key(config_seed_key_, extra_next_++);
+    slot_key_[slot] = key;
+    const Camera& cam = scene_.camera;
+    int64_t pixels = int64_t(cam.width) * cam.height;
+    int64_t p = (stratified_offset_ + stratified_next_++) % pixels;
+    float px = (float(p % cam.width) + 0.5f) / float(cam.width);
+    float py = (float(p / cam.width) + 0.5f) / float(cam.height);
+    int x, y;
+    return camera_sample([key, px, py](int dim) {
+        return dim == kDimPixelX ? px : dim == kDimPixelY ? py : keyed_uniform(key, dim);
+    }, x, y);
+}
+
 bool MltIntegrator::start_path(int slot, CameraSample& sample) {
     if (phase_ == Phase::Bootstrap) {
         if (stopping() || next_boot_ >= population_.bootstrap_size()) return false;
@@ -128,11 +159,11 @@ bool MltIntegrator::start_path(int slot, CameraSample& sample) {
 }
 
 void MltIntegrator::prefetch(int slot, int dim) const {
-    if (phase_ == Phase::Chains) population_.prefetch(slot, dim);
+    if (phase_ == Phase::Chains && slot < population_.num_chains()) population_.prefetch(slot, dim);
 }
 
 float MltIntegrator::sample(int slot, int dim) {
-    if (phase_ == Phase::Bootstrap) return keyed_uniform(slot_key_[slot], dim);
+    if (phase_ == Phase::Bootstrap || slot >= chains()) return keyed_uniform(slot_key_[slot], dim);
     return population_.sample(slot, dim);
 }
 
@@ -140,6 +171,10 @@ void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3
     PathValue v = make_path_value(radiance, sample.pixel);
     if (phase_ == Phase::Bootstrap) {
         population_.record_bootstrap(slot_sample_[slot], v);
+        return;
+    }
+    if (slot >= chains()) {
+        population_.record_extra(v);
         return;
     }
     population_.record_proposal(slot, v);

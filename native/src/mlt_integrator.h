@@ -62,6 +62,8 @@ class MltIntegrator final : public PathSource {
     template <typename Uniform>
     CameraSample camera_sample(Uniform&& u, int& x, int& y) const;
     int begin_generation();
+    CameraSample begin_extra(int slot);
+    int chains() const { return population_.num_chains(); }
     bool stopping() const { return stopping_.load(std::memory_order_relaxed); }
 
     const Scene& scene_;
@@ -74,6 +76,9 @@ class MltIntegrator final : public PathSource {
     // pixel (offset + n) mod pixels, the offset uniform per worker (Cranley-Patterson), so
     // every pixel's expected count is the same and the counts differ by at most one.
     int64_t stratified_next_ = 0, stratified_offset_ = 0;
+    // Slots past the chains trace the extra independent points: fresh keyed points.
+    int extras_ = 0;
+    uint64_t extra_next_ = 0, config_seed_key_ = 0;
     std::vector<int64_t> slot_sample_;  // bootstrap: the sample each slot traces
     std::vector<uint64_t> slot_key_;
     std::vector<uint8_t> ready_;        // chains: the slot has not started this generation

@@ -40,6 +40,12 @@ void ToyMetropolis::run(int64_t generations) {
             population_.record_proposal(
                 c, target_.evaluate([this, c](int d) { return population_.sample(c, d); }));
         }
+        // The extra independent points: fresh keyed points, splatted at the independent level.
+        int extras = population_.extra_independent() * population_.ladders();
+        for (int e = 0; e < extras; ++e) {
+            uint64_t key = hash_key(population_.bootstrap_key(-1), extra_next_++);
+            population_.record_extra(target_.evaluate([key](int d) { return keyed_uniform(key, d); }));
+        }
         population_.step();
     }
 }

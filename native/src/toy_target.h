@@ -54,6 +54,7 @@ class ToyMetropolis {
   private:
     ToyTarget target_;
     ChainPopulation population_;
+    uint64_t extra_next_ = 0;
 };
 
 // Test hook for the exchange move alone: N independent ladders whose level k holds the

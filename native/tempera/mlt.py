@@ -94,8 +94,13 @@ def validate(settings) -> None:
         raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
     if not (0.0 <= s.target_acceptance < 1.0):
         raise SceneError(f"target acceptance must lie in [0, 1), got {s.target_acceptance}")
+    if not (0.0 <= s.independent_share < 1.0):
+        raise SceneError(f"independent share must lie in [0, 1), got {s.independent_share}")
     if s.algorithm in MLT_ALGORITHMS:
-        ladder(s)
+        eps = ladder(s)
+        if s.independent_share > 0 and not np.isinf(eps[-1]):
+            raise SceneError("an independent share needs the independent top level "
+                             "(independent_level, or --eps ending in inf)")
 
 
 def ladder(settings) -> np.ndarray:
@@ -148,6 +153,16 @@ def pilot_round(settings, proposals: int, num_workers: int) -> int:
     return max(1, int(PILOT_SHARE * generations / (2 ** rounds - 1)))
 
 
+def extra_independent(settings, levels: int) -> int:
+    """Extra independent points per ladder step for the independent level's share s of
+    the paths: n_top / (K - 1 + n_top) = s, n_top = 1 + extra."""
+    share = settings.independent_share
+    if share <= 0 or levels < 2:
+        return 0
+    n_top = share * (levels - 1) / (1 - share)
+    return max(0, int(round(n_top)) - 1)
+
+
 def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
     return _core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
                                 proposals=proposals, eps=eps,
@@ -157,7 +172,8 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 chains=settings.chains, bootstrap=n_boot,
                                 adapt_rounds=settings.adapt_rounds,
                                 pilot_round=pilot_round(settings, proposals, num_workers),
-                                target_acceptance=settings.target_acceptance)
+                                target_acceptance=settings.target_acceptance,
+                                extra_independent=extra_independent(settings, len(eps)))
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:

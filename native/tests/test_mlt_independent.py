@@ -177,3 +177,43 @@ def test_level_images_with_the_independent_level_are_finite(plane):
     assert np.isfinite(levels).all()
     for k in range(3):
         assert levels[k].mean() == pytest.approx(img.mean(), rel=0.2)
+
+
+# -- the independent level's share of the paths ------------------------------------------
+
+@pytest.mark.parametrize("grid_name", ["connected", "gappy"])
+def test_extra_independent_points_keep_every_estimate_unbiased(grid_name):
+    grid = connected_grid() if grid_name == "connected" else gappy_grid()
+    truth = grid.mean()
+    totals, per_level = [], []
+    for seed in range(10):
+        toy = _core.ToyMetropolis(grid, seed=seed, chains=64 * 3, s2=0.1, eps=np.array([0.0, 1.0, INF]),
+                                  extra_independent=5, level_images=True)
+        assert toy.bootstrap()
+        toy.run(200)
+        s = toy.stats()
+        assert s["extra_independent_samples"] == 5 * 64 * 200
+        totals.append(column_integrals(toy).sum())
+        per_level.append((np.asarray(toy.film_levels)[:, 0, :, 0] / toy.steps_per_level).sum(axis=1))
+    mean, err = mean_and_error(totals)
+    assert abs(mean - truth) < 5 * err, (mean, err, truth)
+    for k, values in enumerate(np.array(per_level).T):  # the top level's image too (n = 6)
+        mean, err = mean_and_error(values)
+        assert abs(mean - truth) < 5 * err, (k, mean, err, truth)
+
+
+def test_extra_points_need_an_independent_top():
+    with pytest.raises(ValueError, match="independent top"):
+        _core.ToyMetropolis(connected_grid(), eps=np.array([0.0, 1.0]), extra_independent=2)
+    with pytest.raises(SceneError, match="independent"):
+        Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=4, independent_share=0.5))
+
+
+def test_an_independent_share_renders_the_path_tracers_image(plane, plane_reference):
+    runs = []
+    for seed in range(6):
+        img, s, _ = render(plane, algorithm="remlt", levels=4, independent_level=True,
+                           independent_share=0.75, seed=seed, spp=128)
+        assert s["spp"] == pytest.approx(128, rel=0.05)  # the extra paths count in the budget
+        runs.append(img)
+    assert_matches(runs, *plane_reference, z_mean_sq=3.0)
