@@ -56,6 +56,7 @@ def parse_args(argv, scene_from_blender: bool):
                      help="remlt: combine all levels by MIS, or render from level 0 alone")
     mlt.add_argument("--chains", type=int, metavar="N", help="chains per worker")
     mlt.add_argument("--independent-level", action="store_true", default=None, help="remlt: the hottest level samples independently (eps = inf), as the path tracer; --eps inf does so explicitly")
+    mlt.add_argument("--independent-share", type=float, metavar="S", help="remlt, with --independent-level: the share of all paths the independent level draws")
     mlt.add_argument("--adapt-rounds", type=int, metavar="R", help="remlt: pilot rounds (~5%% of the samples, discarded) that place the levels at equal swap rejection")
     mlt.add_argument("--target-acceptance", type=float, metavar="A", help="remlt, with --adapt-rounds: each level's step size moves toward this acceptance (0: off)")
     mlt.add_argument("--write-levels", metavar="PATH",
@@ -98,7 +99,7 @@ def overrides(args) -> dict:
              "eps": tuple(args.eps) if args.eps else None,
              "exchange_interval": args.exchange_interval, "large_step_prob": args.large_step,
              "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains,
-             "independent_level": args.independent_level, "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance}
+             "independent_level": args.independent_level, "independent_share": args.independent_share, "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance}
     if args.write_levels:
         given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}

@@ -93,6 +93,12 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "tracer does, and hands fresh paths down the ladder as restarts. Costs "
                     "one level's share of the paths; on scenes the path tracer handles well "
                     "it keeps REMLT near the path tracer")
+    independent_share: FloatProperty(
+        name="Independent Share", default=0.0, min=0.0, max=0.95, subtype='FACTOR',
+        description="REMLT with an independent top level: the share of all paths it "
+                    "draws (0: one per ladder step, as every level). More favours the path "
+                    "tracer's strengths (even noise, no bright spots); less leaves more "
+                    "paths to the Metropolis levels for hard light")
     adapt_rounds: IntProperty(
         name="Ladder Pilot Rounds", default=0, min=0, max=20, soft_max=6,
         description="REMLT: rounds of a short pilot (about 5% of the samples, discarded) "

@@ -7,7 +7,7 @@ from dataclasses import fields
 
 # Properties whose name is also a RenderSettings field, passed through as they are.
 SAME_NAME = ("seed", "threads", "max_bounces", "levels", "eps_ratio", "exchange_interval",
-             "large_step_prob", "s1", "s2", "independent_level", "adapt_rounds",
+             "large_step_prob", "s1", "s2", "independent_level", "independent_share", "adapt_rounds",
              "target_acceptance")
 
 

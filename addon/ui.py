@@ -94,6 +94,7 @@ class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
             col.prop(props, "levels")
             col.prop(props, "eps_ratio")
             col.prop(props, "independent_level")
+            col.prop(props, "independent_share")
             col.prop(props, "exchange_interval")
             col = layout.column(align=True)
             col.prop(props, "adapt_rounds")
