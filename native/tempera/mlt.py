@@ -32,9 +32,10 @@ MAX_CHAINS = _core.MAX_CHAINS
 MAX_ADAPT_ROUNDS = 20
 # The pilot that places the levels (adapt_rounds > 0): rounds of doubling length whose
 # total is about PILOT_SHARE of a sample budget (PILOT_ROUND_FOR_TIME generations in the
-# first round with a time budget). Its splats are discarded.
+# first round with a time budget: 1 + 2 + 4 + 8 generations for 4 rounds, about 60000 paths
+# per worker at 4096 chains, a tenth of a second). Its splats are discarded.
 PILOT_SHARE = 0.05
-PILOT_ROUND_FOR_TIME = 4
+PILOT_ROUND_FOR_TIME = 1
 COMBINE = ("mis", "level0")
 
 
