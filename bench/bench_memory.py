@@ -18,19 +18,13 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "cornell_area.blend"
 
 
-def status_kib(field: str) -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith(field + ":"):
-                return int(line.split()[1])
-    raise KeyError(field)
-
-
 def measure(algorithm: str, spp: int, seconds: float, threads: int) -> dict:
     sys.path.insert(0, str(ROOT))
+    sys.path.insert(0, str(ROOT / "bench"))
     sys.path.append(str(ROOT / "native"))
     import bpy
     from addon.export import export_scene
+    from bench_foundation import status_kib
     from tempera.renderer import Renderer, RenderSettings
     bpy.ops.wm.open_mainfile(filepath=str(SCENE), load_ui=False)
     scene = bpy.context.scene

@@ -257,14 +257,7 @@ void ChainPopulation::step_chain(int c) {
     if (samples_.large_step(c)) {
         // A large step proposes a uniform point: one more sample for estimating b.
         ++s.large_steps;
-        ++b_samples_;
-        ++b_batch_n_[c % kBBatches];
-        if (y.valid()) {
-            b_sum_ += y.I;
-            b_sq_ += y.I * y.I;
-            b_cube_ += y.I * y.I * y.I;
-            b_batch_sum_[c % kBBatches] += y.I;
-        }
+        add_b_sample(c % kBBatches, y);
     }
     s.acceptance_sum += a;
     // Expected-value splatting: the proposal with weight a, the current state with 1 - a.
@@ -285,16 +278,21 @@ void ChainPopulation::step_chain(int c) {
     }
 }
 
+void ChainPopulation::add_b_sample(int batch, const PathValue& v) {
+    ++b_samples_;
+    ++b_batch_n_[batch];
+    if (!v.valid()) return;  // a zero, as in the bootstrap
+    b_sum_ += v.I;
+    b_sq_ += v.I * v.I;
+    b_cube_ += v.I * v.I * v.I;
+    b_batch_sum_[batch] += v.I;
+}
+
 void ChainPopulation::record_extra(const PathValue& v) {
     if (!running_) return;
     int k = K_ - 1;
-    ++b_samples_;
-    ++b_batch_n_[extra_samples_ % kBBatches];
+    add_b_sample(int(extra_samples_ % kBBatches), v);
     if (v.valid()) {
-        b_sum_ += v.I;
-        b_sq_ += v.I * v.I;
-        b_cube_ += v.I * v.I * v.I;
-        b_batch_sum_[extra_samples_ % kBBatches] += v.I;
         splat(k, v, 1.0);
     } else {
         ++stats_[k].rejected;

@@ -210,6 +210,7 @@ class ChainPopulation {
     void splat(int level, const PathValue& v, double weight);
     void step_chain(int c);
     void record_h(int c, double h);
+    void add_b_sample(int batch, const PathValue& v);  // one more uniform sample of I
     uint64_t chain_key(int c) const;
 
     MltConfig config_;

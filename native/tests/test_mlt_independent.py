@@ -10,7 +10,7 @@ import pytest
 
 import mlt_scenes as S
 from mlt_stats import chi2_critical, chi2_statistic, mean_and_error
-from test_mlt_render import assert_matches, render
+from test_mlt_render import assert_matches, plane, plane_reference, render  # noqa: F401 (fixtures)
 from test_mlt_toy import column_integrals, connected_grid, gappy_grid
 from tempera import _core
 from tempera.renderer import Renderer, RenderSettings
@@ -18,18 +18,6 @@ from tempera.scene_data import SceneError
 
 INF = math.inf
 SEEDS = range(8)
-
-
-@pytest.fixture(scope="module")
-def plane():
-    return S.lit_plane(size=16)
-
-
-@pytest.fixture(scope="module")
-def plane_reference(plane):
-    r = Renderer(plane, RenderSettings(spp=2048, threads=2, seed=99))
-    snap = r.run()
-    return snap.image[..., :3].astype(np.float64), snap.variance.astype(np.float64)
 
 
 # -- the maths ---------------------------------------------------------------------------
