@@ -97,16 +97,22 @@ def main() -> None:
 
 
 def summary(results) -> str:
+    """Median relMSE per scene and configuration, and its ratio to PT's: at equal wall time,
+    and at equal CPU time (relMSE x CPU seconds, since relMSE falls as 1/time): on a shared
+    machine the CPU a 5 s render receives varies by 2x, the second removes that."""
     configs = list(dict.fromkeys(r["config"] for r in results))
-    lines = ["| scene | " + " | ".join(f"{c} relMSE (x PT)" for c in configs) + " |",
+    lines = ["| scene | " + " | ".join(f"{c}" for c in configs) + " |",
              "|---|" + "---|" * len(configs)]
     for name in dict.fromkeys(r["scene"] for r in results):
-        med = {c: float(np.median([r["relmse"] for r in results
-                                   if r["scene"] == name and r["config"] == c]))
-               for c in configs if any(r["config"] == c and r["scene"] == name for r in results)}
-        pt = med.get("pt", float("nan"))
-        lines.append(f"| {name} | " + " | ".join(
-            f"{med[c]:.4g} ({med[c] / pt:.2f})" if c in med else "-" for c in configs) + " |")
+        def med(c, cpu=False):
+            v = [r["relmse"] * (r["cpu"] if cpu else 1.0) for r in results
+                 if r["scene"] == name and r["config"] == c]
+            return float(np.median(v)) if v else float("nan")
+        cells = []
+        for c in configs:
+            cells.append(f"{med(c):.4g} ({med(c) / med('pt'):.2f}; cpu {med(c, True) / med('pt', True):.2f})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines.append("\nEach cell: median relMSE (x PT at equal wall time; cpu: x PT at equal CPU time).")
     return "\n".join(lines)
 
 
