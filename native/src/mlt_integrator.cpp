@@ -13,19 +13,28 @@ int max_path_dims(const Scene& scene) {
 }
 }  // namespace
 
+namespace {
+int slots_of(const ChainPopulation& p) { return p.num_chains() + p.extra_independent() * p.ladders(); }
+constexpr uint64_t kTagExtra = 0xe7a3ull;
+}  // namespace
+
 MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int num_workers,
                              int64_t proposals)
     : scene_(scene), filter_(scene.filter_width),
       population_(config, scene.camera.width, scene.camera.height, max_path_dims(scene),
                   scene.splat_filter ? scene.filter_width : 0.f),
-      slot_sample_(population_.num_chains()), slot_key_(population_.num_chains()),
-      ready_(population_.num_chains(), 0), camera_(population_.num_chains()),
-      order_(population_.num_chains()), tile_(population_.num_chains()),
-      wavefront_(scene, population_.num_chains(), *this) {
+      slot_sample_(slots_of(population_)), slot_key_(slots_of(population_)),
+      ready_(slots_of(population_), 0), camera_(slots_of(population_)),
+      order_(slots_of(population_)), tile_(slots_of(population_)),
+      extras_(slots_of(population_) - population_.num_chains()),
+      wavefront_(scene, slots_of(population_), *this) {
+    stratified_offset_ = int64_t(hash_key(config.seed, uint64_t(config.worker), 0x57a7ull) %
+                                 uint64_t(stratified_cells()));
+    config_seed_key_ = hash_key(config.seed, uint64_t(config.worker), kTagExtra);
     if (proposals > 0) {
         int64_t share = (proposals + num_workers - 1) / num_workers;
-        int64_t chains = population_.num_chains();
-        generation_budget_ = std::max<int64_t>(1, (share + chains - 1) / chains);
+        int64_t paths = population_.num_chains() + extras_;  // per generation
+        generation_budget_ = std::max<int64_t>(1, (share + paths - 1) / paths);
     }
 }
 
@@ -52,10 +61,32 @@ CameraSample MltIntegrator::camera_sample(Uniform&& u, int& x, int& y) const {
     return cs;
 }
 
+int64_t MltIntegrator::stratified_cells() const {
+    int m = scene_.splat_filter ? filter_.margin() : 0;
+    return int64_t(scene_.camera.width + 2 * m) * (scene_.camera.height + 2 * m);
+}
+
+void MltIntegrator::stratify(float& ux, float& uy) {
+    // The cells are the pixels, plus the splatting film's margin: the area camera_sample
+    // maps the pixel coordinates onto. Each point is uniform within its cell, from a jitter
+    // keyed by its place in the sweep (a fixed offset would put every point at the same
+    // place in its cell: a lattice, which the splatting film's weights turn into bias).
+    int m = scene_.splat_filter ? filter_.margin() : 0;
+    int64_t gw = scene_.camera.width + 2 * m, gh = scene_.camera.height + 2 * m;
+    uint64_t key = hash_key(config_seed_key_, ~uint64_t(stratified_next_));
+    ux = keyed_uniform(key, 0);
+    uy = keyed_uniform(key, 1);
+    int64_t p = (stratified_offset_ + stratified_next_++) % (gw * gh);
+    constexpr float kBelowOne = 0x1.fffffep-1f;
+    ux = std::min((float(p % gw) + ux) / float(gw), kBelowOne);
+    uy = std::min((float(p / gw) + uy) / float(gh), kBelowOne);
+}
+
 int MltIntegrator::start() {
     phase_ = Phase::Bootstrap;
     next_boot_ = 0;
-    return wavefront_.start();
+    int n = wavefront_.start();
+    return n ? n : advance();  // no bootstrap (one independent level): the chains at once
 }
 
 int MltIntegrator::begin_generation() {
@@ -70,13 +101,28 @@ int MltIntegrator::begin_generation() {
     for (int c = 0; c < n; ++c) {
         if (c + 4 < n) population_.prefetch(c + 4, 0);
         population_.begin_proposal(c);
+        int level = population_.level_of(c);
+        if (population_.independent(level) && !population_.top_pair_exchanges_next(c / population_.levels())) {
+            float ux, uy;
+            stratify(ux, uy);
+            population_.set_sample(c, kDimPixelX, ux);
+            population_.set_sample(c, kDimPixelY, uy);
+        }
         int x, y;
         camera_[c] = camera_sample([this, c](int dim) { return population_.sample(c, dim); }, x, y);
         tile_[c] = (y / kTile) * tiles_x + x / kTile;  // kTile is a power of two: shifts
         ++tile_start_[size_t(tile_[c]) + 1];
     }
+    for (int e = 0; e < extras_; ++e) {
+        int slot = n + e, x, y;
+        camera_[slot] = begin_extra(slot);
+        x = camera_[slot].pixel % cam.width;
+        y = camera_[slot].pixel / cam.width;
+        tile_[slot] = (y / kTile) * tiles_x + x / kTile;
+        ++tile_start_[size_t(tile_[slot]) + 1];
+    }
     for (int t = 0; t < tiles; ++t) tile_start_[t + 1] += tile_start_[t];
-    for (int c = 0; c < n; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
+    for (int c = 0; c < n + extras_; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
     std::fill(ready_.begin(), ready_.end(), uint8_t(1));
     return wavefront_.start(order_.data());
 }
@@ -85,7 +131,7 @@ int MltIntegrator::advance() {
     switch (phase_) {
         case Phase::Bootstrap:
             // Every started sample has finished: the batch drained.
-            if (!population_.finish_bootstrap(next_boot_)) {
+            if (!population_.finish_bootstrap()) {
                 phase_ = Phase::Done;  // b = 0: a black image, and the population says why
                 return 0;
             }
@@ -109,6 +155,19 @@ int MltIntegrator::advance() {
     return 0;
 }
 
+CameraSample MltIntegrator::begin_extra(int slot) {
+    // A fresh point from its key, its pixel from the independent level's sweep: these
+    // points are never offered to another level, so all of them may be swept.
+    uint64_t key = hash_key(config_seed_key_, extra_next_++);
+    slot_key_[slot] = key;
+    float px, py;
+    stratify(px, py);
+    int x, y;
+    return camera_sample([key, px, py](int dim) {
+        return dim == kDimPixelX ? px : dim == kDimPixelY ? py : keyed_uniform(key, dim);
+    }, x, y);
+}
+
 bool MltIntegrator::start_path(int slot, CameraSample& sample) {
     if (phase_ == Phase::Bootstrap) {
         if (stopping() || next_boot_ >= population_.bootstrap_size()) return false;
@@ -130,11 +189,11 @@ bool MltIntegrator::start_path(int slot, CameraSample& sample) {
 }
 
 void MltIntegrator::prefetch(int slot, int dim) const {
-    if (phase_ == Phase::Chains) population_.prefetch(slot, dim);
+    if (phase_ == Phase::Chains && slot < population_.num_chains()) population_.prefetch(slot, dim);
 }
 
 float MltIntegrator::sample(int slot, int dim) {
-    if (phase_ == Phase::Bootstrap) return keyed_uniform(slot_key_[slot], dim);
+    if (phase_ == Phase::Bootstrap || slot >= chains()) return keyed_uniform(slot_key_[slot], dim);
     return population_.sample(slot, dim);
 }
 
@@ -142,6 +201,10 @@ void MltIntegrator::finish_path(int slot, const CameraSample& sample, const Vec3
     PathValue v = make_path_value(radiance, sample);
     if (phase_ == Phase::Bootstrap) {
         population_.record_bootstrap(slot_sample_[slot], v);
+        return;
+    }
+    if (slot >= chains()) {
+        population_.record_extra(v);
         return;
     }
     population_.record_proposal(slot, v);

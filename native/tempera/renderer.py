@@ -50,6 +50,10 @@ class RenderSettings:
     bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
+    independent_level: bool = False  # remlt: the hottest level is eps = inf (mlt.py)
+    independent_share: float = 0.0  # remlt: its share of the paths; 0: one per ladder step
+    adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
+    target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -283,7 +287,7 @@ class Renderer:
         pixels = self.scene.width * self.scene.height
         if not self.is_mlt:  # samples per cell of the sample grid (the margin's too)
             pixels = self.workers[0].film_count[0].size
-        extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
+        extra = mlt.stats(self.workers, elapsed, self.settings.s2) if self.is_mlt else {}
         return {
             **extra,
             "algorithm": self.settings.algorithm,
