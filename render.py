@@ -5,65 +5,185 @@
 
 Both forms run the same code below. The scene's Tempera settings (Render Properties) are
 the defaults, and the options given here override them, so that with no options this
-renders what F12 renders. Exit status: 0 on success, 2 for bad options or a missing file,
-1 for a scene that cannot render; the reason is printed on one line.
+renders what F12 renders. Exit status: 0 on success; 2 for bad options, a missing or bad
+.blend, or an output path that cannot be written (all found before the render); 1 for a
+scene that cannot render or a write that fails; 130 after Ctrl-C (with the partial image
+written if the render had begun). Every failure is one line on stderr, without traceback.
 """
 from __future__ import annotations
 
-import argparse
-import os
-import sys
-import time
+import signal
 
-import numpy as np
+
+class Interrupts:
+    """Ctrl-C, taken when it is safe. Python's default turns SIGINT into a KeyboardInterrupt
+    wherever the main thread is, and inside `import bpy` or a load of the .blend that leaves
+    Blender half-initialised (a segfault at exit) or is swallowed by a bpy handler. Here
+    the first Ctrl-C is only recorded: render.py stops before the render if it is still
+    loading, or stops the render and writes the partial image. A second one ends the
+    process at once (writes are atomic: no file is left half-written)."""
+
+    def __init__(self):
+        self.pending = False
+        signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum, frame):
+        self.pending = True
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    def check(self, when: str):
+        if self.pending:
+            fail(f"interrupted {when}; nothing was rendered", EXIT_INTERRUPTED)
+
+
+INTERRUPTS = Interrupts()  # first of all: a Ctrl-C during the imports below is taken too
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 
+# Exit statuses (README.md lists them too).
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class Usage(Exception):
+    """A bad option or input file: exit status 2, with this one-line message."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message):  # argparse prints the whole usage first: one line is enough
+        raise Usage(f"{message} (see --help)")
+
+
+def integer(low, high):
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: '{text}'") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{value} is outside {low} .. {high}")
+        return value
+    return parse
+
+
+def number(low, high, low_open=False):
+    """A finite float in [low, high] (or (low, high] with low_open)."""
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+        if not math.isfinite(value) or value > high or value < low or (low_open and value == low):
+            bound = f"({low:g}, {high:g}]" if low_open else f"[{low:g}, {high:g}]"
+            raise argparse.ArgumentTypeError(f"{text} is outside {bound}")
+        return value
+    return parse
+
+
 def parse_args(argv, scene_from_blender: bool):
-    p = argparse.ArgumentParser(
+    from tempera import renderer as limits  # pure Python: no scene, no bpy
+
+    p = OneLineParser(
         prog="render.py", description="Render a .blend file with Tempera.",
         epilog="Options left out take the scene's Tempera settings (64 samples in a scene "
-               "that never set them). At most one of --time and --spp may be given.")
+               "that never set them). At most one of --time and --spp may be given. Exit "
+               "status: 0 done, 1 the scene cannot render or an output cannot be written, "
+               "2 bad options or input file, 130 interrupted (the partial image is written).")
     if not scene_from_blender:
         p.add_argument("scene", help="the .blend file to render")
     p.add_argument("--algorithm", choices=["pt", "pssmlt", "remlt"])
     budget = p.add_mutually_exclusive_group()
-    budget.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
-    budget.add_argument("--spp", type=int, metavar="N", help="samples per pixel")
-    p.add_argument("--seed", type=int)
-    p.add_argument("--threads", type=int, help="worker threads (0: one per core)")
-    p.add_argument("--max-depth", type=int, metavar="BOUNCES",
+    budget.add_argument("--time", type=number(0, limits.MAX_TIME, low_open=True),
+                        metavar="SECONDS", help="time budget")
+    budget.add_argument("--spp", type=integer(1, limits.MAX_SPP), metavar="N",
+                        help="samples per pixel")
+    p.add_argument("--seed", type=integer(0, limits.MAX_SEED))
+    p.add_argument("--threads", type=integer(0, limits.MAX_THREADS),
+                   help="worker threads (0: one per core)")
+    p.add_argument("--max-depth", type=integer(0, limits.MAX_BOUNCES), metavar="BOUNCES",
                    help="maximum bounces, with the meaning of Cycles' max_bounces")
     p.add_argument("--output", action="append", metavar="PATH",
                    help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
     mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
-    mlt.add_argument("--levels", type=int, metavar="K", help="remlt: levels on the ladder")
+    mlt.add_argument("--levels", type=integer(1, limits.MAX_LEVELS), metavar="K",
+                     help="remlt: levels on the ladder")
     ladder = mlt.add_mutually_exclusive_group()
-    ladder.add_argument("--eps-ratio", type=float, metavar="R",
+    ladder.add_argument("--eps-ratio", type=number(0, 1e6, low_open=True), metavar="R",
                         help="remlt: geometric ladder eps_k = b * R^(k-1), k >= 1")
-    ladder.add_argument("--eps", type=float, nargs="+", metavar="E",
+    ladder.add_argument("--eps", type=number(0, 1e30, low_open=True), nargs="+", metavar="E",
                         help="remlt: explicit eps_1 .. eps_(K-1), as multiples of b")
-    mlt.add_argument("--exchange-interval", type=int, metavar="N",
+    mlt.add_argument("--exchange-interval", type=integer(0, 2**31 - 1), metavar="N",
                      help="remlt: generations between exchange sweeps (0: never)")
-    mlt.add_argument("--large-step", type=float, metavar="P",
+    mlt.add_argument("--large-step", type=number(0, 1), metavar="P",
                      help="large-step probability (0 allowed)")
-    mlt.add_argument("--s1", type=float, help="smallest Kelemen perturbation size")
-    mlt.add_argument("--s2", type=float, help="largest Kelemen perturbation size")
+    mlt.add_argument("--s1", type=number(0, 0.5, low_open=True),
+                     help="smallest Kelemen perturbation size")
+    mlt.add_argument("--s2", type=number(0, 0.5, low_open=True),
+                     help="largest Kelemen perturbation size")
     mlt.add_argument("--combine", choices=["mis", "level0"],
                      help="remlt: combine all levels by MIS, or render from level 0 alone")
-    mlt.add_argument("--chains", type=int, metavar="N", help="chains per worker")
+    mlt.add_argument("--chains", type=integer(1, limits.MAX_CHAINS), metavar="N",
+                     help="chains per worker")
     mlt.add_argument("--write-levels", metavar="PATH",
                      help="remlt: also write each level's own estimate, PATH with _level<k> "
-                          "before the extension (EXR)")
+                          "before the extension (.exr, or .png through the display transform)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    check_option_values(args)
+    return args
+
+
+def check_option_values(args):
+    """The options together, before any scene is loaded: what RenderSettings refuses
+    whatever the scene holds (s1 > s2, an eps list that does not fit --levels, ...). A
+    setting not given takes a value that cannot conflict, since the scene supplies it."""
+    from tempera.renderer import RenderSettings
+    from tempera.scene_data import SceneError
+
+    given = overrides(args)
+    given.setdefault("spp", None if given.get("time") else 1)
+    if args.s1 is not None and args.s2 is None:
+        given["s2"] = 0.5
+    if args.s2 is not None and args.s1 is None:
+        given["s1"] = args.s2
+    if args.eps is not None:
+        given.setdefault("levels", len(args.eps) + 1)
+        given.setdefault("algorithm", "remlt")
+    try:
+        RenderSettings(**given).validate()
+    except SceneError as e:
+        raise Usage(str(e)) from None
     for path in args.output or []:
         if os.path.splitext(path)[1].lower() not in (".exr", ".png"):
-            p.error(f"--output {path}: the extension must be .exr or .png")
-    return args
+            raise Usage(f"--output {path}: the extension must be .exr or .png")
+    if args.write_levels and os.path.splitext(args.write_levels)[1].lower() not in ("", ".exr", ".png"):
+        raise Usage(f"--write-levels {args.write_levels}: the extension must be .exr or .png")
+
+
+def check_outputs(args):
+    """Every output path must be writable before the render starts, so that no render is
+    lost to a typo: a missing directory is created; a directory, a path under a regular
+    file or a directory that refuses a file is an error naming the path."""
+    from tempera.image_io import check_writable
+
+    paths = [("--output", path) for path in args.output or []]
+    if args.write_levels:
+        paths.append(("--write-levels", args.write_levels))
+    for option, path in paths:
+        try:
+            check_writable(path)
+        except OSError as e:
+            raise Usage(f"{option} {path}: {e}") from None
 
 
 class ProgressBar:
@@ -112,18 +232,37 @@ def ensure_tempera():
         addon.register()
 
 
-def fail(message: str, status: int = 1):
+def fail(message: str, status: int = EXIT_FAILED):
     sys.stderr.write(f"render.py: error: {message}\n")
+    sys.stderr.flush()
     sys.exit(status)
 
 
+def warn(message: str):
+    sys.stderr.write(f"render.py: warning: {message}\n")
+
+
 def main():
+    interrupts = INTERRUPTS
     scene_from_blender = "--" in sys.argv
     argv = sys.argv[sys.argv.index("--") + 1:] if scene_from_blender else sys.argv[1:]
-    args = parse_args(argv, scene_from_blender)
+    try:
+        args = parse_args(argv, scene_from_blender)
+        if not scene_from_blender and not os.path.isfile(args.scene):
+            raise Usage(f"no such file: {args.scene}")
+        check_outputs(args)
+    except Usage as e:
+        fail(str(e), EXIT_USAGE)
+    interrupts.check("before loading the scene")
+    try:
+        status = render(args, scene_from_blender, interrupts)
+    except MemoryError as e:  # std::bad_alloc from the core, or numpy's
+        fail(f"out of memory{': ' + str(e) if str(e) else ''}; lower the resolution, spp, "
+             "chains, threads or max bounces")
+    sys.exit(status)
 
-    if not scene_from_blender and not os.path.isfile(args.scene):
-        fail(f"no such file: {args.scene}", 2)
+
+def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     import bpy
     from addon.export.render_depsgraph import export_for_render
     from addon.settings import render_settings
@@ -136,55 +275,89 @@ def main():
         try:
             bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.scene), load_ui=False)
         except RuntimeError as e:
-            fail(f"cannot open {args.scene}: {str(e).strip().splitlines()[-1]}", 2)
+            fail(f"cannot open {args.scene}: {str(e).strip().splitlines()[-1]}", EXIT_USAGE)
     blend_name = os.path.basename(bpy.data.filepath) or "untitled"
+    interrupts.check("while loading the scene")
 
     scene = bpy.context.scene
     settings = render_settings(scene.tempera, frame=scene.frame_current, **overrides(args))
+    try:
+        settings.validate()  # the options with the scene's own settings
+    except SceneError as e:
+        fail(f"{blend_name}: {e}", EXIT_USAGE)
     t0 = time.perf_counter()
+    data = None
     try:
         data = export_for_render(scene)
         export_seconds = time.perf_counter() - t0
-        for w in data.warnings:
-            sys.stderr.write(f"render.py: warning: {w}\n")
         renderer = Renderer(data, settings)
     except SceneError as e:
+        print_warnings(data)
         fail(f"{blend_name}: {e}")
+    print_warnings(data)  # the exporter's, the scene check's and the lamps'
     if not renderer.scene.has_light:
-        sys.stderr.write(f"render.py: warning: {blend_name} has no lights: the image is black\n")
+        warn(f"{blend_name} has no lights and a black world: the image is black")
+    interrupts.check("before rendering")
 
     bar = ProgressBar(not args.quiet)
+    renderer.start()
+    next_progress = time.perf_counter()
     try:
-        snap = renderer.run(progress=bar)
-    except KeyboardInterrupt:
-        renderer.cancel()
-        renderer.wait()
-        snap = renderer.snapshot()
-        sys.stderr.write("\nrender.py: interrupted; writing the partial image\n")
+        while not renderer.wait(0.05):
+            if interrupts.pending:
+                renderer.cancel()
+                renderer.wait()
+                break
+            if time.perf_counter() >= next_progress:
+                bar(renderer.progress(), renderer)
+                next_progress += 0.5
+        if not interrupts.pending:
+            bar(1.0, renderer)
     finally:
         bar.close()
+    if interrupts.pending:
+        sys.stderr.write("render.py: interrupted; writing the partial image\n")
+    snap = renderer.snapshot()
     stats = renderer.stats()
     metadata = {"tempera:" + k: v for k, v in renderer.settings_dict().items() if v is not None}
     metadata.update({"tempera:" + k: v for k, v in stats.items()})
     metadata["tempera:scene"] = blend_name
     metadata["tempera:export_seconds"] = export_seconds
     metadata["Software"] = "Tempera"
-    for path in args.output or []:
-        if path.lower().endswith(".exr"):
-            write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
-        else:
-            write_png(path, snap.image)
-    print(f"{blend_name}: {stats['algorithm']} {stats['spp']:.1f} spp in {stats['elapsed']:.2f} s "
-          f"(export {export_seconds:.2f} s), {stats['samples_per_second'] / 1e6:.2f} M samples/s, "
-          f"{stats['rays_per_second'] / 1e6:.2f} M rays/s, mean RGB "
-          f"{' '.join(f'{v:.4f}' for v in snap.image[..., :3].mean(axis=(0, 1)))}"
-          + (f", {stats['rejected_paths']} non-finite paths rejected" if stats["rejected_paths"] else ""))
-    if args.write_levels:
-        write_level_images(args.write_levels, renderer, metadata)
+    if stats.get("message"):
+        warn(stats["message"])
+    written = []
+    try:
+        for path in args.output or []:
+            if path.lower().endswith(".exr"):
+                write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
+            else:
+                write_png(path, snap.image)
+            written.append(path)
+        if args.write_levels:
+            written += write_level_images(args.write_levels, renderer, metadata)
+    except OSError as e:
+        fail(str(e))
+    print(summary(blend_name, stats, export_seconds, snap))
     if stats.get("acceptance"):
         print(metropolis_summary(stats))
-    for path in args.output or []:
+    for path in written:
         print(f"wrote {path}")
+    return EXIT_INTERRUPTED if interrupts.pending else EXIT_OK
+
+
+def print_warnings(data):
+    for w in (data.warnings if data is not None else []):
+        warn(w)
+
+
+def summary(blend_name, stats, export_seconds, snap) -> str:
+    mean = snap.image[..., :3].mean(axis=(0, 1), dtype=np.float64)
+    return (f"{blend_name}: {stats['algorithm']} {stats['spp']:.1f} spp in {stats['elapsed']:.2f} s "
+            f"(export {export_seconds:.2f} s), {stats['samples_per_second'] / 1e6:.2f} M samples/s, "
+            f"{stats['rays_per_second'] / 1e6:.2f} M rays/s, mean RGB "
+            f"{' '.join(f'{v:.4g}' for v in mean)}"
+            + (f", {stats['rejected_paths']} non-finite paths rejected" if stats["rejected_paths"] else ""))
 
 
 def metropolis_summary(stats) -> str:
@@ -198,19 +371,24 @@ def metropolis_summary(stats) -> str:
             f"[{ess_text}]" + (f"; {stats['message']}" if stats.get("message") else ""))
 
 
-def write_level_images(pattern, renderer, metadata):
-    from tempera.image_io import write_exr
+def write_level_images(pattern, renderer, metadata) -> list:
+    from tempera.image_io import write_exr, write_png
 
     levels = renderer.level_images()
     if levels is None:
-        sys.stderr.write("render.py: warning: --write-levels needs --algorithm pssmlt or remlt\n")
-        return
+        warn("--write-levels needs --algorithm pssmlt or remlt; no level images written")
+        return []
     stem, ext = os.path.splitext(pattern)
+    written = []
     for k, image in enumerate(levels):
         rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
         path = f"{stem}_level{k}{ext or '.exr'}"
-        write_exr(path, rgba, {**metadata, "tempera:level": k})
-        print(f"wrote {path}")
+        if path.lower().endswith(".png"):
+            write_png(path, rgba)  # the main PNG's display transform (image_io.write_png)
+        else:
+            write_exr(path, rgba, {**metadata, "tempera:level": k})
+        written.append(path)
+    return written
 
 
 if __name__ == "__main__":

@@ -67,11 +67,29 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
 
     def render(self, depsgraph):
         # Blender only logs an exception raised here: report it so the render fails for real.
+        self._result_given = False
         try:
             self._render(depsgraph)
         except Exception as error:  # noqa: BLE001
             traceback.print_exc()
             self.report({'ERROR'}, f"Tempera: {type(error).__name__}: {error}")
+        finally:
+            if not self._result_given:
+                self._empty_result(depsgraph)
+
+    def _empty_result(self, depsgraph):
+        """A black RenderResult for a render() that stopped before it had an image.
+
+        Blender writes the frame after render() returns (write_still, animations) even when
+        render() produced nothing, and writing a result without pixels crashes it
+        (BKE_image_render_write_exr); end_result(cancel=True) crashes it the same way. A
+        result begun and ended has its pixels (zeros), which Blender writes or, after an
+        error report or a real Esc (G.is_break), discards.
+        """
+        result = self.begin_result(0, 0, self.resolution_x, self.resolution_y,
+                                   layer=depsgraph.view_layer.name)
+        self.end_result(result)
+        self._result_given = True
 
     def _render(self, depsgraph):
         from tempera.renderer import Renderer
@@ -86,6 +104,8 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
             data = export_scene(depsgraph, test_break=self._test_break)
         except ExportCancelled:
             timings.cancelled = True
+            self.report({'WARNING'}, "Tempera: stopped during the export, before any sample: "
+                                     "the image is black")
             return
         except SceneError as error:
             self.report({'ERROR'}, str(error))
@@ -105,6 +125,7 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
 
         result = self.begin_result(0, 0, self.resolution_x, self.resolution_y,
                                    layer=depsgraph.view_layer.name)
+        self._result_given = True
         try:
             self._run(renderer, result, scene.render, timings)
         finally:

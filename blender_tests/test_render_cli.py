@@ -55,9 +55,9 @@ def test_missing_file():
 
 
 @pytest.mark.parametrize("args, status, message", [
-    (["--spp", "0"], 1, "spp must be positive"),
+    (["--spp", "0"], 2, "argument --spp: 0 is outside"),
     (["--spp", "4", "--time", "2"], 2, "not allowed with"),
-    (["--threads", "-1"], 1, "threads must be 0"),
+    (["--threads", "-1"], 2, "argument --threads: -1 is outside"),
     (["--algorithm", "bdpt"], 2, "invalid choice"),
     (["--output", "x.jpg"], 2, ".exr or .png"),
 ])
@@ -94,5 +94,5 @@ def test_remlt_with_its_settings_writes_levels_and_statistics(tmp_path):
 
 def test_bad_metropolis_setting_names_it():
     p = run(DEFAULT_SCENE, "--algorithm", "remlt", "--levels", 0)
-    assert p.returncode == 1
-    assert "level" in last_line(p.stderr)
+    assert p.returncode == 2
+    assert "--levels" in last_line(p.stderr)

@@ -34,6 +34,11 @@ class MeshArrays:
 
 def read_mesh(mesh) -> MeshArrays:
     """Copy a mesh's triangles out of Blender through the foreach_get fast paths."""
+    if len(mesh.vertices) == 0:  # a mesh without vertices has no 'position' attribute either
+        return MeshArrays(positions=np.zeros((0, 3), np.float32),
+                          triangles=np.zeros((0, 3), np.int32),
+                          normals=np.zeros((0, 3, 3), np.float32), uvs=None,
+                          slots=np.zeros(0, np.int32), used_slots=np.zeros(0, np.int32))
     positions = np.empty(len(mesh.vertices) * 3, np.float32)
     mesh.attributes['position'].data.foreach_get('vector', positions)
 

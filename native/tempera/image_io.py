@@ -10,6 +10,7 @@ import importlib.util
 import json
 import os
 import sys
+import tempfile
 
 import numpy as np
 
@@ -34,7 +35,31 @@ def openimageio():
     raise ImportError("bpy is installed but its bundled OpenImageIO was not found")
 
 
+def check_writable(path: str) -> None:
+    """OSError, saying why, unless a file can be written at `path`: the check render.py
+    makes before a render, so that the render is not lost at the end. Missing directories
+    are created (as writing would); a probe file is made there and removed."""
+    path = os.path.abspath(path)
+    if os.path.isdir(path):
+        raise OSError("is a directory")
+    directory = os.path.dirname(path)
+    ancestor = directory
+    while not os.path.exists(ancestor):
+        ancestor = os.path.dirname(ancestor)
+    if not os.path.isdir(ancestor):
+        raise OSError(f"'{ancestor}' is a file, not a directory")
+    try:
+        os.makedirs(directory, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=directory, prefix=".tempera-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise OSError(f"cannot write in '{directory}': {e.strerror or e}") from None
+
+
 def _write(path: str, pixels: np.ndarray, fmt, channel_names=None, metadata=None) -> None:
+    """Writes to a temporary file in the same directory, then renames it into place: a
+    reader never sees a half-written file, and of two writers one wins whole."""
     oiio = openimageio()
     h, w, c = pixels.shape
     spec = oiio.ImageSpec(w, h, c, fmt)
@@ -51,15 +76,33 @@ def _write(path: str, pixels: np.ndarray, fmt, channel_names=None, metadata=None
             spec.attribute(key, value)
         else:
             spec.attribute(key, json.dumps(value))
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    out = oiio.ImageOutput.create(path)
-    if out is None:
-        raise OSError(f"cannot write '{path}': {oiio.geterror()}")
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    # OpenImageIO picks the format from the extension: the temporary name keeps it.
+    fd, temporary = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.",
+                                     suffix=os.path.splitext(path)[1])
+    os.close(fd)
     try:
-        if not out.open(path, spec) or not out.write_image(pixels):
-            raise OSError(f"cannot write '{path}': {out.geterror()}")
-    finally:
-        out.close()
+        out = oiio.ImageOutput.create(temporary)
+        if out is None:
+            raise OSError(f"cannot write '{path}': {oiio.geterror()}")
+        try:
+            if not out.open(temporary, spec) or not out.write_image(pixels):
+                raise OSError(f"cannot write '{path}': {out.geterror()}")
+        finally:
+            out.close()
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it 0600
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_exr(path: str, rgba: np.ndarray, metadata=None, extra=None) -> None:
@@ -67,7 +110,8 @@ def write_exr(path: str, rgba: np.ndarray, metadata=None, extra=None) -> None:
     channels = [np.asarray(rgba, np.float32)]
     names = ["R", "G", "B", "A"]
     for name, arr in (extra or {}).items():
-        arr = np.asarray(arr, np.float32)
+        # Finite like the RGBA: a variance above float32's range is stored as its largest value.
+        arr = np.nan_to_num(np.asarray(arr, np.float32), nan=0.0, posinf=np.finfo(np.float32).max)
         arr = arr[..., None] if arr.ndim == 2 else arr
         channels.append(arr)
         names += [f"{name}.{c}" for c in "RGBA"[:arr.shape[2]]]
@@ -84,6 +128,8 @@ def read_exr(path: str):
     try:
         spec = inp.spec()
         pixels = inp.read_image(oiio.FLOAT)
+        if pixels is None or np.ndim(pixels) != 3:  # OpenImageIO's failure value
+            raise OSError(f"cannot read '{path}': {inp.geterror() or 'unreadable pixels'}")
         meta = {a.name: a.value for a in spec.extra_attribs}
         return np.asarray(pixels, np.float32), list(spec.channelnames), meta
     finally:

@@ -21,6 +21,19 @@ from .scene_data import SceneData, SceneError
 ALGORITHMS = ("pt", "pssmlt", "remlt")
 AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
 
+# What settings may ask for. Past these a render cannot be useful on any machine, and the
+# numbers would overflow the core's integers (a seed is 64 bits, counts are int64) or its
+# allocations long before they finished; memory_needed() checks the rest against the machine.
+MAX_SEED = 2**64 - 1
+MAX_SPP = 2**31 - 1
+MAX_TIME = 1e7                  # seconds: about 4 months
+MAX_THREADS = 1024
+MAX_BOUNCES = 1024              # Cycles' own limit
+MAX_CHAINS = 2**22              # per worker
+MAX_LEVELS = 32                 # REMLT's ladder, as the add-on's Levels property allows
+MAX_BATCH = 2**22
+MEMORY_SHARE = 0.5              # a render may plan to use at most this share of the RAM
+
 
 @dataclass
 class RenderSettings:
@@ -51,23 +64,87 @@ class RenderSettings:
             raise SceneError(f"unknown algorithm '{self.algorithm}' (choose from {', '.join(ALGORITHMS)})")
         if self.algorithm not in AVAILABLE_ALGORITHMS:
             raise SceneError(f"algorithm '{self.algorithm}' is not available yet")
-        if self.spp is not None and self.spp <= 0:
-            raise SceneError(f"spp must be positive, got {self.spp}")
-        if self.time is not None and not (self.time > 0):
-            raise SceneError(f"time must be positive, got {self.time}")
+        if self.spp is not None and not 0 < self.spp <= MAX_SPP:
+            raise SceneError(f"spp must be positive, got {self.spp}" if self.spp <= 0 else
+                             f"spp must be at most {MAX_SPP}, got {self.spp}")
+        if self.time is not None and not (0 < self.time <= MAX_TIME):
+            raise SceneError(f"time must be positive, got {self.time}" if not self.time > 0 else
+                             f"time must be finite and at most {MAX_TIME:g} s, got {self.time}")
         if self.spp is None and self.time is None:
             raise SceneError("give a sample count (spp) or a time budget")
-        if self.threads < 0:
-            raise SceneError(f"threads must be 0 (all cores) or positive, got {self.threads}")
-        if self.max_bounces is not None and self.max_bounces < 0:
-            raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
-        if self.batch <= 0:
-            raise SceneError("batch must be positive")
-        mlt.validate(self)
+        if not 0 <= self.seed <= MAX_SEED:
+            raise SceneError(f"seed must lie in 0 .. 2^64-1, got {self.seed}")
+        if not 0 <= self.threads <= MAX_THREADS:
+            raise SceneError(f"threads must be 0 (all cores) or positive, got {self.threads}"
+                             if self.threads < 0 else
+                             f"threads must be at most {MAX_THREADS}, got {self.threads}")
+        if self.max_bounces is not None and not 0 <= self.max_bounces <= MAX_BOUNCES:
+            raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}"
+                             if self.max_bounces < 0 else
+                             f"max bounces must be at most {MAX_BOUNCES}, got {self.max_bounces}")
+        if not 0 < self.batch <= MAX_BATCH:
+            raise SceneError(f"batch must lie in 1 .. {MAX_BATCH}, got {self.batch}")
+        if self.chains > MAX_CHAINS:
+            raise SceneError(f"chains must be at most {MAX_CHAINS} per worker, got {self.chains}")
+        if self.algorithm == "remlt" and self.levels > MAX_LEVELS:
+            raise SceneError(f"levels must be at most {MAX_LEVELS}, got {self.levels}")
+        try:
+            mlt.validate(self)
+        except OverflowError:  # eps_ratio ** (levels - 2) past the largest float
+            raise SceneError(f"the eps ladder overflows: eps ratio {self.eps_ratio} over "
+                             f"{self.levels} levels") from None
 
     @property
     def num_threads(self) -> int:
         return self.threads or os.cpu_count() or 1
+
+
+# Bytes per pixel of one worker's film: the path tracer's sum, sum of squares and count; the
+# Metropolis film's sums and their derivative in b, and one more sum per level if kept.
+PT_FILM_BYTES = 7 * 8
+MLT_FILM_BYTES = 6 * 8
+MLT_LEVEL_FILM_BYTES = 3 * 8
+# Per worker slot of the wavefront (rays, shadow rays, path state), measured generously.
+SLOT_BYTES = 256
+# Metropolis: one primary-sample coordinate (value, stamp and their backups); a bootstrap
+# sample (radiance, pixel, I).
+COORDINATE_BYTES = 16
+BOOTSTRAP_SAMPLE_BYTES = 24
+
+
+def memory_needed(settings: RenderSettings, pixels: int, max_bounces: int) -> int:
+    """Bytes the workers' films, batches and (Metropolis) chain states and bootstraps take."""
+    n = settings.num_threads
+    if settings.algorithm not in mlt.MLT_ALGORITHMS:
+        return n * (pixels * PT_FILM_BYTES + settings.batch * SLOT_BYTES)
+    levels = len(mlt.ladder(settings))
+    chains = max(settings.chains // levels, 1) * levels
+    # As the core sizes it: the camera block, then one block per scattering (B + 2 of them).
+    dims = 6 + (max_bounces + 2) * 7
+    film = pixels * (MLT_FILM_BYTES + (levels * MLT_LEVEL_FILM_BYTES if settings.level_images else 0))
+    bootstrap = mlt.budget(settings, pixels, n)[0]
+    return n * (film + chains * (dims * COORDINATE_BYTES + SLOT_BYTES)
+                + bootstrap * BOOTSTRAP_SAMPLE_BYTES)
+
+
+def physical_memory() -> int:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def check_memory(settings: RenderSettings, pixels: int, max_bounces: int) -> None:
+    """SceneError, naming the settings to lower, when a render would need more than
+    MEMORY_SHARE of this machine's memory (before anything is allocated)."""
+    total = physical_memory()
+    need = memory_needed(settings, pixels, max_bounces)
+    if total and need > MEMORY_SHARE * total:
+        what = ("threads and resolution" if settings.algorithm not in mlt.MLT_ALGORITHMS else
+                "chains, threads, max bounces or spp (the bootstrap keeps a tenth of the paths)")
+        raise SceneError(f"the render would need {need / 2**30:.1f} GiB, more than "
+                         f"{MEMORY_SHARE:.0%} of this machine's {total / 2**30:.1f} GiB: "
+                         f"lower the {what}")
 
 
 @dataclass
@@ -85,6 +162,8 @@ class Renderer:
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
         self.settings = settings
+        pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
+        check_memory(settings, pixels, int(data.max_bounces))
         self.scene = NativeScene(data)
         n = settings.num_threads
         spp = settings.spp or 0
