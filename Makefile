@@ -14,7 +14,7 @@ EXTENSION := dist/tempera-$(shell sed -n 's/^version = "\(.*\)"/\1/p' addon/blen
 EXTENSION_SOURCES := $(shell find addon native pyproject.toml -type f -not -path '*/__pycache__/*')
 
 .PHONY: setup native render test scenes references bench clean extension venv313 venv42 test-bpy53
-.PHONY: bench-quality bench-quality-docs
+.PHONY: bench-quality bench-quality-docs test-tsan test-asan
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -85,6 +85,38 @@ bench-quality: setup
 
 bench-quality-docs: $(VENV)/.installed
 	$(PY) bench/error_vs_time.py --report-only $(BENCH_QUALITY_ARGS)
+
+# Sanitizer builds of the core, beside the normal one: build/<name>/pkg holds a tempera
+# package whose Python files link to native/tempera and whose _core is the sanitized build.
+# $(1): build name, $(2): -fsanitize list.
+define sanitized_core
+	cmake -S native -B build/$(1) -DTEMPERA_SANITIZE=$(2) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DPython_EXECUTABLE=$(abspath $(PY)) -Dnanobind_DIR=$$($(PY) -c "import nanobind; print(nanobind.cmake_dir())") >/dev/null
+	cmake --build build/$(1) -j2
+	mkdir -p build/$(1)/pkg/tempera
+	for f in native/tempera/*.py; do ln -sf $(abspath .)/$$f build/$(1)/pkg/tempera/; done
+	ln -sf $(abspath build/$(1))/$$(cd build/$(1) && ls _core*.so) build/$(1)/pkg/tempera/
+endef
+
+# ThreadSanitizer over the tests that read renders while they run (the race of issue 9).
+# setarch -R: TSan needs the address layout it expects. Reports fail the run (exitcode=66).
+test-tsan: $(VENV)/.installed
+	$(call sanitized_core,tsan,thread)
+	setarch -R env PYTHONPATH=build/tsan/pkg LD_PRELOAD=$$(gcc -print-file-name=libtsan.so) \
+	  TSAN_OPTIONS="suppressions=$(abspath native/tests/tsan.supp) exitcode=66 report_signal_unsafe=0" \
+	  $(PY) -m pytest -q -p no:cacheprovider native/tests/test_concurrent_reads.py
+
+# AddressSanitizer + UndefinedBehaviorSanitizer over the native tests. libstdc++ is
+# preloaded with libasan so that C++ exceptions thrown in the core unwind through ASan's
+# interceptors; Python's own allocations are not leaks of ours (detect_leaks=0).
+test-asan: $(VENV)/.installed
+	$(call sanitized_core,asan,address$(comma)undefined)
+	env PYTHONPATH=build/asan/pkg \
+	  LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libstdc++.so)" \
+	  ASAN_OPTIONS="detect_leaks=0 abort_on_error=1" UBSAN_OPTIONS="print_stacktrace=1 halt_on_error=1" \
+	  $(PY) -m pytest -q -p no:cacheprovider native/tests
+
+comma := ,
 
 clean:
 	rm -rf build dist $(VENV) $(VENV313) $(VENV42) out

@@ -174,6 +174,9 @@ class Renderer:
             self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
                                              num_workers=n, spp=spp, capacity=settings.batch)
                             for w in range(n)]
+        # A worker's native state changes only inside its calls, each made holding its lock;
+        # a read takes the same lock, so it sees the state between two calls (_frozen).
+        self._locks = [threading.Lock() for _ in self.workers]
         self._threads: list[threading.Thread] = []
         self._errors: list[BaseException] = []
         self._start_time = None
@@ -183,42 +186,48 @@ class Renderer:
     # -- running ---------------------------------------------------------------------
     def start(self) -> None:
         self._start_time = time.perf_counter()
-        self._threads = [threading.Thread(target=self._work, args=(w,), daemon=True,
+        self._threads = [threading.Thread(target=self._work, args=(w, lock), daemon=True,
                                           name=f"tempera-worker-{i}")
-                         for i, w in enumerate(self.workers)]
+                         for i, (w, lock) in enumerate(zip(self.workers, self._locks))]
         for t in self._threads:
             t.start()
 
-    def _work(self, worker) -> None:
+    def _work(self, worker, lock) -> None:
         try:
-            self._drive(worker)
+            self._drive(worker, lock)
         except BaseException as e:  # surfaced by wait(); other workers are told to stop
             self._errors.append(e)
             self.cancel()
 
-    def _drive(self, worker) -> None:
+    def _drive(self, worker, lock) -> None:
+        """The wavefront loop. Only the worker's own calls write its state (embree reads its
+        ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
         embree = self.scene.embree
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)
         deadline = None if self.settings.time is None else self._start_time + self.settings.time
         stopped = False
-        n = worker.start()
+        with lock:
+            n = worker.start()
         while n:
-            prim = embree.run(o[:n], d[:n])
-            m = worker.intersect_done(prim.astype(np.int32, copy=False))
+            prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
+            with lock:
+                m = worker.intersect_done(prim)
             if m:
                 occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
                 occluded = occluded.astype(np.int32, copy=False)
             else:
                 occluded = no_occlusion
-            n = worker.occlusion_done(occluded)
+            with lock:
+                n = worker.occlusion_done(occluded)
             if not stopped and (self._cancelled or
                                 (deadline is not None and time.perf_counter() >= deadline)):
                 worker.stop()  # paths in flight finish their last bounces
                 stopped = True
             if n == 0:
-                n = worker.advance()  # Metropolis: the next generation; path tracing: 0
+                with lock:
+                    n = worker.advance()  # Metropolis: the next generation; path tracing: 0
 
     def wait(self, timeout: float | None = None) -> bool:
         """True when every worker has finished. Re-raises a worker's exception."""
@@ -252,6 +261,17 @@ class Renderer:
     def is_mlt(self) -> bool:
         return self.settings.algorithm in mlt.MLT_ALGORITHMS
 
+    def _frozen(self, films: bool = False, levels: bool = False) -> list:
+        """Each worker's statistics (and films, if asked), copied under its lock: one state
+        of that worker, between two of its calls. Reading a running worker directly mixes
+        moments: a film read while it grows, normalised by a step count read later (see
+        native/tests/test_concurrent_reads.py)."""
+        out = []
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:
+                out.append(FrozenWorker(worker, films and self.is_mlt, levels))
+        return out
+
     def snapshot(self) -> Snapshot:
         h, w = self.scene.height, self.scene.width
         if self.is_mlt:
@@ -259,21 +279,24 @@ class Renderer:
         total = np.zeros((h, w, 3))
         total_sq = np.zeros((h, w, 3))
         count = np.zeros((h, w))
-        for worker in self.workers:
-            total += worker.film_sum
-            total_sq += worker.film_sum_sq
-            count += worker.film_count
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:  # one state per worker: sums and count from the same moment
+                total += worker.film_sum
+                total_sq += worker.film_sum_sq
+                count += worker.film_count
         n = np.maximum(count, 1.0)[..., None]
-        mean = total / n
-        # Variance of the mean: the sample variance over n, 0 where a pixel has < 2 samples.
-        var = np.maximum(total_sq / n - mean * mean, 0.0) / np.maximum(n - 1.0, 1.0)
+        with np.errstate(over="ignore", invalid="ignore"):  # the guards below clean up
+            mean = total / n
+            # Variance of the mean: the sample variance over n, 0 where a pixel has < 2 samples.
+            var = np.maximum(total_sq / n - mean * mean, 0.0) / np.maximum(n - 1.0, 1.0)
         var[count < 2] = 0.0
         image = np.empty((h, w, 4), np.float32)
-        image[..., :3] = mean
+        with np.errstate(over="ignore"):
+            image[..., :3] = mean
         image[..., 3] = 1.0
         # The guards upstream reject non-finite paths; this keeps the promise absolute.
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-        return Snapshot(image, var.astype(np.float32), int(count.sum()))
+        return Snapshot(image, finite_float32(var), int(count.sum()))
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
         """snapshot().image alone, cheap enough to call while rendering (a display refresh).
@@ -287,13 +310,15 @@ class Renderer:
             out[...] = self.snapshot().image
             return out
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
-        total = np.array(self.workers[0].film_sum)
-        count = np.array(self.workers[0].film_count)
-        for worker in self.workers[1:]:
-            total += worker.film_sum
-            count += worker.film_count
+        total = np.zeros((h, w, 3))
+        count = np.zeros((h, w))
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:
+                total += worker.film_sum
+                count += worker.film_count
         np.maximum(count, 1.0, out=count)
-        np.divide(total, count[..., None], out=out[..., :3], casting="unsafe")
+        with np.errstate(over="ignore", invalid="ignore"):
+            np.divide(total, count[..., None], out=out[..., :3], casting="unsafe")
         out[..., 3] = 1.0
         if not np.isfinite(out).all():
             np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -301,22 +326,26 @@ class Renderer:
 
     def _mlt_snapshot(self) -> Snapshot:
         h, w = self.scene.height, self.scene.width
-        mean, _ = mlt.combined_image(self.workers, w, h)
-        image = np.empty((h, w, 4), np.float32)
-        image[..., :3] = mean
+        frozen = self._frozen(films=True)
+        with np.errstate(over="ignore", invalid="ignore"):
+            mean, _ = mlt.combined_image(frozen, w, h)
+            image = np.empty((h, w, 4), np.float32)
+            image[..., :3] = mean
         image[..., 3] = 1.0
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         # One chain run gives no per-pixel variance; estimate it across seeds instead.
         variance = np.zeros((h, w, 3), np.float32)
-        samples = int(sum(wk.stats()["mutations"] for wk in self.workers))
+        samples = int(sum(f.stats()["mutations"] for f in frozen))
         return Snapshot(image, variance, samples)
 
     def level_images(self) -> np.ndarray | None:
         """Metropolis only: each level's own estimate (K, H, W, 3) float32, if kept."""
         if not self.is_mlt:
             return None
-        levels = mlt.level_images(self.workers, self.scene.width, self.scene.height)
-        return None if levels is None else levels.astype(np.float32)
+        frozen = self._frozen(films=True, levels=True)
+        with np.errstate(over="ignore", invalid="ignore"):
+            levels = mlt.level_images(frozen, self.scene.width, self.scene.height)
+        return None if levels is None else finite_float32(levels)
 
     @property
     def elapsed(self) -> float:
@@ -331,22 +360,23 @@ class Renderer:
         if s.time is not None:
             fractions.append(self.elapsed / s.time)
         if s.spp is not None and self.is_mlt:
-            fractions.append(mlt.progress(self.workers))
+            fractions.append(mlt.progress(self._frozen()))
         elif s.spp is not None:
-            done = sum(w.stats()["paths"] for w in self.workers)
+            done = sum(f.stats()["paths"] for f in self._frozen())
             fractions.append(done / (s.spp * self.scene.width * self.scene.height))
         return float(min(1.0, max(fractions)))
 
     def stats(self) -> dict:
         totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
-        for w in self.workers:
-            for k, v in w.stats().items():
+        frozen = self._frozen()
+        for f in frozen:
+            for k, v in f.stats().items():
                 if k in totals:
                     totals[k] += int(v)
         elapsed = max(self.elapsed, 1e-9)
         traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
-        extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
+        extra = mlt.stats(frozen, elapsed) if self.is_mlt else {}
         return {
             **extra,
             "algorithm": self.settings.algorithm,
@@ -368,6 +398,34 @@ class Renderer:
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
+
+
+class FrozenWorker:
+    """What tempera.mlt reads of a worker (stats(), films, steps, progress flags), copied
+    in one go while the worker is between calls, so that every part is from one moment."""
+
+    def __init__(self, worker, films: bool, levels: bool):
+        self._stats = worker.stats()
+        if isinstance(worker, _core.PathTracer):
+            return
+        self.steps_per_level = worker.steps_per_level
+        self.generation_budget = worker.generation_budget
+        self.done = worker.done
+        self.in_bootstrap = worker.in_bootstrap
+        if films:
+            self.film_combined = np.array(worker.film_combined)
+            self.film_combined_db = np.array(worker.film_combined_db)
+        if levels:
+            self.film_levels = np.array(worker.film_levels)
+
+    def stats(self) -> dict:
+        return self._stats
+
+
+def finite_float32(values: np.ndarray) -> np.ndarray:
+    """float32, with what float32 cannot hold clamped to its largest value, NaN as 0."""
+    big = float(np.finfo(np.float32).max)
+    return np.nan_to_num(np.clip(values, -big, big), nan=0.0).astype(np.float32)
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:
