@@ -38,7 +38,7 @@ def parse_args(argv, scene_from_blender: bool):
     p.add_argument("--max-depth", type=int, metavar="BOUNCES",
                    help="maximum bounces, with the meaning of Cycles' max_bounces")
     p.add_argument("--output", action="append", metavar="PATH",
-                   help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
+                   help=".exr (float32 RGBA) or .png (8-bit, the scene's colour management); may be repeated")
     mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
     mlt.add_argument("--levels", type=int, metavar="K", help="remlt: levels on the ladder")
     ladder = mlt.add_mutually_exclusive_group()
@@ -127,7 +127,8 @@ def main():
     import bpy
     from addon.export.render_depsgraph import export_for_render
     from addon.settings import render_settings
-    from tempera.image_io import write_exr, write_png
+    from tempera.color_management import write_display_png
+    from tempera.image_io import write_exr
     from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
@@ -169,18 +170,20 @@ def main():
     metadata["tempera:scene"] = blend_name
     metadata["tempera:export_seconds"] = export_seconds
     metadata["Software"] = "Tempera"
+    pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]
+    view = display_view_or_fail(scene, blend_name) if pngs else None
     for path in args.output or []:
         if path.lower().endswith(".exr"):
             write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
         else:
-            write_png(path, snap.image)
+            write_display_png(path, snap.image, view)
     print(f"{blend_name}: {stats['algorithm']} {stats['spp']:.1f} spp in {stats['elapsed']:.2f} s "
           f"(export {export_seconds:.2f} s), {stats['samples_per_second'] / 1e6:.2f} M samples/s, "
           f"{stats['rays_per_second'] / 1e6:.2f} M rays/s, mean RGB "
           f"{' '.join(f'{v:.4f}' for v in snap.image[..., :3].mean(axis=(0, 1)))}"
           + (f", {stats['rejected_paths']} non-finite paths rejected" if stats["rejected_paths"] else ""))
     if args.write_levels:
-        write_level_images(args.write_levels, renderer, metadata)
+        write_level_images(args.write_levels, renderer, metadata, view)
     if stats.get("acceptance"):
         print(metropolis_summary(stats))
     for path in args.output or []:
@@ -198,7 +201,18 @@ def metropolis_summary(stats) -> str:
             f"[{ess_text}]" + (f"; {stats['message']}" if stats.get("message") else ""))
 
 
-def write_level_images(pattern, renderer, metadata):
+def display_view_or_fail(scene, blend_name):
+    """The scene's colour management for PNGs (addon/view_settings.py)."""
+    from addon.view_settings import display_view
+
+    try:
+        return display_view(scene, lambda w: sys.stderr.write(f"render.py: warning: {w}\n"))
+    except (ValueError, ImportError) as e:
+        fail(f"{blend_name}: colour management: {e}")
+
+
+def write_level_images(pattern, renderer, metadata, view):
+    from tempera.color_management import write_display_png
     from tempera.image_io import write_exr
 
     levels = renderer.level_images()
@@ -209,7 +223,10 @@ def write_level_images(pattern, renderer, metadata):
     for k, image in enumerate(levels):
         rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
         path = f"{stem}_level{k}{ext or '.exr'}"
-        write_exr(path, rgba, {**metadata, "tempera:level": k})
+        if path.lower().endswith(".png"):
+            write_display_png(path, rgba, view)
+        else:
+            write_exr(path, rgba, {**metadata, "tempera:level": k})
         print(f"wrote {path}")
 
 
