@@ -8,8 +8,9 @@ from tempera.color_management import DisplayView, ViewSettings
 
 
 def ocio_config_path() -> str:
-    """The config Blender uses: $OCIO if set, else the one it ships."""
-    return os.environ.get("OCIO") or os.path.join(
+    """The config Blender uses: $OCIO if set (and a file), else the one it ships."""
+    env = os.environ.get("OCIO")
+    return env if env and os.path.isfile(env) else os.path.join(
         bpy.utils.resource_path('LOCAL'), "datafiles", "colormanagement", "config.ocio")
 
 

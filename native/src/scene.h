@@ -73,6 +73,8 @@ struct Scene {
     Environment environment;             // what rays see when they leave the scene
     int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
     float scene_radius = 1;              // bounding sphere: the environment's selection power
+    float filter_width = 1.5f;           // Cycles' Blackman-Harris filter_width, in pixels
+    bool splat_filter = true;            // splat samples over the footprint (film.h), or not
 
     // Light selection over lamps first, then emissive triangles, then the environment map
     // (when next-event estimation samples it), proportional to power.

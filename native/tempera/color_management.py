@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .image_io import opencolorio
+
 # Blender's dither noise amplitude per unit of Render > Output > Dither (imbuf).
 DITHER_SCALE = 0.0033
 
@@ -29,19 +31,6 @@ class ViewSettings:
     exposure: float = 0.0       # stops
     gamma: float = 1.0
     dither: float = 0.0         # Blender's dither_intensity
-
-
-def opencolorio():
-    """Import PyOpenColorIO: a standalone install, or the copy bundled inside bpy (which
-    sits beside the bundled OpenImageIO that image_io knows how to find)."""
-    try:
-        import PyOpenColorIO
-        return PyOpenColorIO
-    except ImportError:
-        from .image_io import openimageio
-        openimageio()           # puts bpy's bundled site-packages on sys.path
-        import PyOpenColorIO
-        return PyOpenColorIO
 
 
 class DisplayView:
