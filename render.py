@@ -118,7 +118,7 @@ def parse_args(argv, scene_from_blender: bool):
                         "importance-sampled filter, one pixel per sample (noise that matches "
                         "Cycles' sample for sample)")
     p.add_argument("--output", action="append", metavar="PATH",
-                   help=".exr (float32 RGBA) or .png (sRGB); may be repeated")
+                   help=".exr (float32 RGBA) or .png (8-bit, the scene's colour management); may be repeated")
     mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
     mlt.add_argument("--levels", type=integer(1, limits.MAX_LEVELS), metavar="K",
                      help="remlt: levels on the ladder")
@@ -278,7 +278,8 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     import bpy
     from addon.export.render_depsgraph import export_for_render
     from addon.settings import render_settings
-    from tempera.image_io import write_exr, write_png
+    from tempera.color_management import write_display_png
+    from tempera.image_io import write_exr
     from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
@@ -338,16 +339,18 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     metadata["Software"] = "Tempera"
     if stats.get("message"):
         warn(stats["message"])
+    pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]
+    view = display_view_or_fail(scene, blend_name) if pngs else None
     written = []
     try:
         for path in args.output or []:
             if path.lower().endswith(".exr"):
                 write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
             else:
-                write_png(path, snap.image)
+                write_display_png(path, snap.image, view)
             written.append(path)
         if args.write_levels:
-            written += write_level_images(args.write_levels, renderer, metadata)
+            written += write_level_images(args.write_levels, renderer, metadata, view)
     except OSError as e:
         fail(str(e))
     print(summary(blend_name, stats, export_seconds, snap))
@@ -384,8 +387,19 @@ def metropolis_summary(stats) -> str:
             + (f"; {stats['message']}" if stats.get("message") else ""))
 
 
-def write_level_images(pattern, renderer, metadata) -> list:
-    from tempera.image_io import write_exr, write_png
+def display_view_or_fail(scene, blend_name):
+    """The scene's colour management for PNGs (addon/view_settings.py)."""
+    from addon.view_settings import display_view
+
+    try:
+        return display_view(scene, lambda w: sys.stderr.write(f"render.py: warning: {w}\n"))
+    except (ValueError, ImportError) as e:
+        fail(f"{blend_name}: colour management: {e}")
+
+
+def write_level_images(pattern, renderer, metadata, view) -> list:
+    from tempera.color_management import write_display_png
+    from tempera.image_io import write_exr
 
     levels = renderer.level_images()
     if levels is None:
@@ -397,7 +411,7 @@ def write_level_images(pattern, renderer, metadata) -> list:
         rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
         path = f"{stem}_level{k}{ext or '.exr'}"
         if path.lower().endswith(".png"):
-            write_png(path, rgba)  # the main PNG's display transform (image_io.write_png)
+            write_display_png(path, rgba, view)
         else:
             write_exr(path, rgba, {**metadata, "tempera:level": k})
         written.append(path)

@@ -32,14 +32,15 @@ void require_size(const In<T>& a, size_t n, const char* what) {
 // The scene plus the numpy arrays it borrows, which this object keeps alive.
 struct PyScene {
     Scene scene;
-    In<float> positions, normals, world_map;
+    In<float> positions, normals;
+    nb::object world_texture;  // an ImageTexture or None; the environment borrows it
     In<int32_t> triangles, material_ids;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
-            In<float> light_powers, const Camera& camera, const World& world, In<float> world_map_,
+            In<float> light_powers, const Camera& camera, const World& world, nb::object world_texture_,
             int max_bounces, float scene_radius, float filter_width, bool splat_filter)
-        : positions(positions_), normals(normals_), world_map(world_map_), triangles(triangles_),
+        : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
           material_ids(material_ids_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
@@ -66,22 +67,15 @@ struct PyScene {
         scene.material_ids = material_ids.data();
         scene.num_triangles = int(T);
         scene.camera = camera;
-        // The map: (height, width, 4) float32, row 0 at the bottom; empty for a constant world.
-        int map_h = 0, map_w = 0;
-        if (world_map.size() > 0) {
-            if (world_map.ndim() != 3 || world_map.shape(2) != 4)
-                throw std::invalid_argument("world_map must be (height, width, 4) float32");
-            map_h = int(world_map.shape(0));
-            map_w = int(world_map.shape(1));
-        }
-        scene.environment = Environment(world, map_h ? world_map.data() : nullptr, map_w, map_h);
+        const ImageTexture* map = world_texture.is_none() ? nullptr : &nb::cast<const ImageTexture&>(world_texture);
+        scene.environment = Environment(world, map);
         scene.max_bounces = max_bounces;
+        scene.scene_radius = scene_radius;
         if (!(filter_width > 0.f && filter_width <= PixelFilter::kMaxWidth))
             throw std::invalid_argument("filter_width must lie in (0, 10] pixels, got " +
                                         std::to_string(filter_width));
         scene.filter_width = filter_width;
         scene.splat_filter = splat_filter;
-        scene.scene_radius = scene_radius;
         scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
                     int(num_materials), lights.data(), int(num_lights), light_powers.data());
     }
@@ -153,12 +147,12 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, const Camera&, const World&, In<float>, int, float, float, bool>(),
+                      In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
-             nb::arg("camera"), nb::arg("world"), nb::arg("world_map"),
-             nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f,
-             nb::arg("filter_width") = 1.5f, nb::arg("splat_filter") = true)
+             nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
+             nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
+             nb::arg("splat_filter") = true)
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",

@@ -10,11 +10,6 @@ namespace {
 
 constexpr int kMaxGridWidth = 2048;  // distribution cells around the equator, at most
 
-inline int wrap(int i, int n) {
-    i %= n;
-    return i < 0 ? i + n : i;
-}
-
 // The distribution's grid point (s, t) in [0, 1)^2 as a world direction, and back. It is
 // the equirectangular texture's own (u, v), so an unrotated map's pixels are its cells.
 inline Vec3 grid_direction(float s, float t, float& sin_theta) {
@@ -31,16 +26,16 @@ inline void direction_grid(const Vec3& d, float& s, float& t) {
 
 }  // namespace
 
-Environment::Environment(const World& world, const float* pixels, int width, int height)
-    : world_(world), pixels_(width > 0 && height > 0 ? pixels : nullptr), width_(width),
-      height_(height) {
+Environment::Environment(const World& world, const ImageTexture* texture)
+    : world_(world), texture_(texture) {
     if (!has_map()) return;
+    int width = texture_->width(), height = texture_->height();
     // Cells: the map's pixels for an equirectangular map, twice as wide as high otherwise.
-    int nu = world_.projection == EnvironmentProjection::Equirectangular ? width_
-                                                                          : 2 * std::max(width_, height_);
+    int nu = world_.projection == EnvironmentProjection::Equirectangular ? width
+                                                                          : 2 * std::max(width, height);
     nu = std::min(std::max(nu, 4), kMaxGridWidth);
     int nv = world_.projection == EnvironmentProjection::Equirectangular
-                 ? std::min(std::max(height_, 2), kMaxGridWidth / 2)
+                 ? std::min(std::max(height, 2), kMaxGridWidth / 2)
                  : nu / 2;
     // A cell's weight: its luminance (the mean of its centre and corners, so that a bright
     // texel's bilinear footprint in the neighbouring cells is sampled too) x sin(theta).
@@ -68,26 +63,6 @@ Environment::Environment(const World& world, const float* pixels, int width, int
     luminance_integral_ = distribution_.integral() * 2.0 * double(kPi) * double(kPi);
 }
 
-Vec3 Environment::texel(int x, int y) const {
-    const float* p = pixels_ + 4 * (size_t(wrap(y, height_)) * width_ + size_t(wrap(x, width_)));
-    return {p[0], p[1], p[2]};
-}
-
-// Cycles' image lookup with periodic extension (what its Environment Texture uses):
-// texel centres at (i + 1/2) / size.
-Vec3 Environment::lookup(float u, float v) const {
-    float x = u * float(width_), y = v * float(height_);
-    if (world_.interpolation == TexelInterpolation::Closest)
-        return texel(int(std::floor(x)), int(std::floor(y)));
-    x -= 0.5f;
-    y -= 0.5f;
-    float fx = std::floor(x), fy = std::floor(y);
-    int x0 = int(fx), y0 = int(fy);
-    float ax = x - fx, ay = y - fy;
-    return (texel(x0, y0) * (1.f - ax) + texel(x0 + 1, y0) * ax) * (1.f - ay) +
-           (texel(x0, y0 + 1) * (1.f - ax) + texel(x0 + 1, y0 + 1) * ax) * ay;
-}
-
 Vec3 Environment::radiance(const Vec3& dir) const {
     if (!has_map()) return world_.color;
     const auto& m = world_.to_texture;
@@ -108,7 +83,8 @@ Vec3 Environment::radiance(const Vec3& dir) const {
         u = 0.5f * (h.x + 1.f);
         v = 0.5f * (h.z + 1.f);
     }
-    return lookup(u, v) * world_.map_scale;
+    Rgba c = texture_->lookup(u, v, world_.interpolation, Extension::Repeat);
+    return Vec3(c.r, c.g, c.b) * world_.map_scale;
 }
 
 bool Environment::sample(float u1, float u2, Vec3& wi, Vec3& radiance_out, float& pdf) const {

@@ -1,9 +1,5 @@
 #include "world_bindings.h"
 
-#include <nanobind/ndarray.h>
-
-#include <stdexcept>
-
 #include "environment.h"
 #include "record_bindings.h"
 
@@ -13,15 +9,12 @@ namespace tempera {
 
 namespace {
 
-using Pixels = nb::ndarray<const float, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
-
 // An environment outside any scene, for tests of its lookup and sampling.
 struct PyEnvironment {
-    Pixels pixels;  // kept alive: the environment borrows them
+    nb::object texture;  // kept alive: the environment borrows it
     Environment env;
-    PyEnvironment(const World& world, Pixels p) : pixels(p) {
-        if (p.shape(2) != 4) throw std::invalid_argument("the map must be (height, width, 4)");
-        env = Environment(world, p.data(), int(p.shape(1)), int(p.shape(0)));
+    PyEnvironment(const World& world, nb::object t) : texture(t) {
+        env = Environment(world, &nb::cast<const ImageTexture&>(t));
     }
 };
 
@@ -31,9 +24,6 @@ void bind_world(nb::module_& m) {
     nb::enum_<EnvironmentProjection>(m, "EnvironmentProjection")
         .value("EQUIRECTANGULAR", EnvironmentProjection::Equirectangular)
         .value("MIRRORBALL", EnvironmentProjection::MirrorBall);
-    nb::enum_<TexelInterpolation>(m, "TexelInterpolation")
-        .value("LINEAR", TexelInterpolation::Linear)
-        .value("CLOSEST", TexelInterpolation::Closest);
     m.attr("WORLD_VISIBLE_CAMERA") = kWorldVisibleCamera;
     m.attr("WORLD_VISIBLE_DIFFUSE") = kWorldVisibleDiffuse;
     m.attr("WORLD_VISIBLE_GLOSSY") = kWorldVisibleGlossy;
@@ -49,7 +39,7 @@ void bind_world(nb::module_& m) {
         .def_rw("visibility", &World::visibility);
 
     nb::class_<PyEnvironment>(m, "EnvironmentMap", "An environment map alone, for tests.")
-        .def(nb::init<const World&, Pixels>(), nb::arg("world"), nb::arg("pixels"))
+        .def(nb::init<const World&, nb::object>(), nb::arg("world"), nb::arg("texture"))
         .def("radiance", [](const PyEnvironment& e, const std::array<float, 3>& d) {
             return to_array(e.env.radiance(Vec3(d[0], d[1], d[2])));
         })

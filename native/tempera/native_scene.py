@@ -67,14 +67,14 @@ def camera_record(cam) -> "_core.Camera":
     return rec
 
 
-def world_record(world) -> tuple["_core.World", np.ndarray]:
-    """The core's world record (native/src/environment.h) and its map's pixels."""
+def world_record(world) -> "_core.World":
+    """The core's world record (native/src/environment.h); its map goes separately."""
     rec = _core.World()
     rec.color = np.clip(np.asarray(world.color, np.float64), 0, None)
     rec.map_scale = np.clip(np.asarray(world.strength, np.float64), 0, None)
     try:
         rec.projection = _core.EnvironmentProjection.__members__[world.projection]
-        rec.interpolation = _core.TexelInterpolation.__members__[world.interpolation]
+        rec.interpolation = _core.Interpolation.__members__[world.interpolation]
     except KeyError as error:
         raise SceneError(f"world '{world.name}': unknown setting {error}") from None
     rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
@@ -82,8 +82,7 @@ def world_record(world) -> tuple["_core.World", np.ndarray]:
                       | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
                       | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)
                       | (_core.WORLD_VISIBLE_TRANSMISSION if world.visible_transmission else 0))
-    pixels = world.image if world.image is not None else np.zeros((0, 0, 4), np.float32)
-    return rec, np.ascontiguousarray(pixels, np.float32)
+    return rec
 
 
 def scene_radius(data: SceneData) -> float:
@@ -108,12 +107,12 @@ class NativeScene:
         records = light_records(data.lights).reshape(-1, 24).astype(np.float32)
         powers = np.array([light_power(r, radius) for r in records], np.float32)
         cam = data.camera
-        world, world_map = world_record(data.world)
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, lobes=lobes, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
-            camera=camera_record(cam), world=world, world_map=world_map,
+            camera=camera_record(cam), world=world_record(data.world),
+            world_texture=data.world.texture,
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
         self.embree = rtcore_scene.EmbreeScene()

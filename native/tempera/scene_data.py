@@ -101,11 +101,11 @@ class Material:
 class World:
     """The background: a constant radiance, or an environment map (Cycles' Environment
     Texture), whose radiance in direction d is texel(project(to_texture @ (d, 1))) x strength."""
-    color: tuple = (0.0, 0.0, 0.0)        # constant radiance, used when image is None
-    image: np.ndarray | None = None       # (H, W, 4) float32 scene-linear, row 0 at the bottom
+    color: tuple = (0.0, 0.0, 0.0)        # constant radiance, used when texture is None
+    texture: object = None                # the map: a tempera._core.ImageTexture, or None
     strength: tuple = (1.0, 1.0, 1.0)     # multiplies the map's texels
     projection: str = "EQUIRECTANGULAR"   # | 'MIRRORBALL'
-    interpolation: str = "LINEAR"         # | 'CLOSEST'
+    interpolation: str = "Linear"         # Blender's: 'Linear' | 'Closest' | 'Cubic' | 'Smart'
     to_texture: np.ndarray = field(default_factory=lambda: np.eye(3, 4))  # (3, 4) affine
     # Cycles' ray visibility of the world.
     visible_camera: bool = True
@@ -115,7 +115,7 @@ class World:
     name: str = "World"
 
     def is_black(self) -> bool:
-        return self.image is None and not any(c > 0 for c in self.color)
+        return self.texture is None and not any(c > 0 for c in self.color)
 
 
 @dataclass
@@ -203,12 +203,8 @@ class SceneData:
         if not (np.isfinite(w.color).all() and np.isfinite(w.strength).all()
                 and np.isfinite(w.to_texture).all()):
             raise SceneError(f"world '{w.name}': a colour, strength or mapping value is NaN or infinite")
-        if w.image is not None:
-            w.image = np.ascontiguousarray(w.image, np.float32)
-            if w.image.ndim != 3 or w.image.shape[2] != 4 or w.image.size == 0:
-                raise SceneError(f"world '{w.name}': the environment image must be (height, width, 4)")
-            if not np.isfinite(w.image).all():
-                raise SceneError(f"world '{w.name}': the environment image has NaN or infinite pixels")
+        if w.texture is not None and not hasattr(w.texture, "lookup"):
+            raise SceneError(f"world '{w.name}': the environment map is not an ImageTexture")
 
     def _drop_triangles(self, drop: np.ndarray) -> None:
         keep = ~drop

@@ -25,8 +25,8 @@ def sky_map(width=64, height=32, seed=5):
 
 
 def environment(img, **fields):
-    rec, pixels = world_record(World(image=img, **fields))
-    return _core.EnvironmentMap(rec, pixels)
+    world = World(texture=_core.ImageTexture(img), **fields)
+    return _core.EnvironmentMap(world_record(world), world.texture)
 
 
 def directions(n, seed=1):
@@ -39,7 +39,7 @@ def test_equirectangular_lookup_follows_cycles():
     texel centres at (i + 1/2) / size."""
     img = np.zeros((4, 8, 4), np.float32)
     img[3, 4, :3] = 1.0                   # u in [0.5, 0.625), v in [0.75, 1): up, towards -y
-    env = environment(img, interpolation="CLOSEST")
+    env = environment(img, interpolation="Closest")
     phi = -2 * math.pi * (0.5625 - 0.5)   # the texel's centre
     theta = math.pi * (1 - 0.875)
     d = (math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), math.cos(theta))
@@ -47,14 +47,14 @@ def test_equirectangular_lookup_follows_cycles():
     assert env.radiance((d[0], -d[1], d[2])) == pytest.approx((0, 0, 0))
     # Strength scales; an affine mapping (a Mapping node) turns the map.
     turn = np.array([[-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0]], np.float64)  # 180 deg about z
-    env = environment(img, interpolation="CLOSEST", strength=(2, 2, 2), to_texture=turn)
+    env = environment(img, interpolation="Closest", strength=(2, 2, 2), to_texture=turn)
     assert env.radiance((-d[0], -d[1], d[2])) == pytest.approx((2, 2, 2))
 
 
 def test_mirror_ball_lookup_follows_cycles():
     img = np.zeros((8, 8, 4), np.float32)
     img[4, 4, :3] = 1.0                   # the ball's centre reflects the direction -y
-    env = environment(img, projection="MIRRORBALL", interpolation="CLOSEST")
+    env = environment(img, projection="MIRRORBALL", interpolation="Closest")
     assert env.radiance((0, -1, 0)) == pytest.approx((1, 1, 1))
     assert env.radiance((1, 0, 0)) == pytest.approx((0, 0, 0))   # u = 0.85: another texel
 
@@ -118,8 +118,8 @@ def sun_world():
     img[12, 20, :3] = (4000.0, 3000.0, 2000.0)
     c, s = math.cos(0.5), math.sin(0.5)       # the Mapping node's rotation: tilt the sun
     rot = np.array([[0.8, -0.6, 0, 0], [0.6 * c, 0.8 * c, -s, 0], [0.6 * s, 0.8 * s, c, 0]])
-    world = World(image=img, strength=(0.5, 0.5, 0.5), to_texture=rot)
-    env = _core.EnvironmentMap(*world_record(world))
+    world = World(texture=_core.ImageTexture(img), strength=(0.5, 0.5, 0.5), to_texture=rot)
+    env = _core.EnvironmentMap(world_record(world), world.texture)
     fine, coarse = irradiance_by_quadrature(env, 200, 400), irradiance_by_quadrature(env, 100, 200)
     return world, 0.5 / math.pi * fine, 0.5 / math.pi * np.abs(fine - coarse)
 
@@ -133,7 +133,7 @@ def test_path_tracer_under_an_environment_map(sun_world):
     assert np.all(se < 0.01 * expected)          # importance sampling keeps the noise low
     assert np.all(np.abs(mean - expected) < K_SIGMA * se + quad_error)
     # Negative control: the same map unrotated lights the floor measurably differently.
-    plain = World(image=world.image, strength=world.strength)
+    plain = World(texture=world.texture, strength=world.strength)
     other = Renderer(floor_scene(plain), RenderSettings(spp=256, seed=2)).run().image[..., :3]
     assert np.all(np.abs(other.reshape(-1, 3).mean(axis=0) - expected) > K_SIGMA * se + quad_error)
 
