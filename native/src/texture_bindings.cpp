@@ -2,10 +2,16 @@
 
 #include <nanobind/ndarray.h>
 
+#include <algorithm>
 #include <new>
 #include <stdexcept>
 
 #include "image_texture.h"
+#include "procedural/checker_texture.h"
+#include "procedural/gradient_texture.h"
+#include "procedural/noise_texture.h"
+#include "procedural/voronoi_texture.h"
+#include "procedural/wave_texture.h"
 
 namespace nb = nanobind;
 
@@ -96,10 +102,136 @@ void bind_image_texture(nb::module_& m) {
              nb::arg("extension"), nb::arg("unassociate") = false, "Test only: (n, 4) filtered lookups, footprint `width` in uv.");
 }
 
+// Test-only: f(vector, w) at every row (x, y, z, w) of an (n, 4) array, k floats a row.
+template <typename F>
+Rows evaluate_many(In<float> points, size_t k, F&& f) {
+    if (points.ndim() != 2 || points.shape(1) != 4)
+        throw std::invalid_argument("points must be an (n, 4) float32 array of (x, y, z, w)");
+    size_t n = points.shape(0);
+    float* out;
+    Rows rows = new_rows(n, k, &out);
+    {
+        nb::gil_scoped_release release;
+        for (size_t i = 0; i < n; ++i) {
+            const float* p = points.data() + 4 * i;
+            f(Vec3(p[0], p[1], p[2]), p[3], out + k * i);
+        }
+    }
+    return rows;
+}
+
+void bind_procedural(nb::module_& m) {
+    using namespace procedural;
+    nb::module_ p = m.def_submodule("procedural", "Test-only, vectorised evaluators of the "
+                                                  "procedural textures (native/src/procedural).");
+    nb::enum_<NoiseType>(p, "NoiseType")
+        .value("MULTIFRACTAL", NoiseType::Multifractal)
+        .value("RIDGED_MULTIFRACTAL", NoiseType::RidgedMultifractal)
+        .value("HYBRID_MULTIFRACTAL", NoiseType::HybridMultifractal)
+        .value("FBM", NoiseType::FBM)
+        .value("HETERO_TERRAIN", NoiseType::HeteroTerrain);
+    nb::enum_<VoronoiFeature>(p, "VoronoiFeature")
+        .value("F1", VoronoiFeature::F1)
+        .value("F2", VoronoiFeature::F2)
+        .value("SMOOTH_F1", VoronoiFeature::SmoothF1)
+        .value("DISTANCE_TO_EDGE", VoronoiFeature::DistanceToEdge)
+        .value("N_SPHERE_RADIUS", VoronoiFeature::NSphereRadius);
+    nb::enum_<VoronoiMetric>(p, "VoronoiMetric")
+        .value("EUCLIDEAN", VoronoiMetric::Euclidean)
+        .value("MANHATTAN", VoronoiMetric::Manhattan)
+        .value("CHEBYCHEV", VoronoiMetric::Chebychev)
+        .value("MINKOWSKI", VoronoiMetric::Minkowski);
+    nb::enum_<GradientType>(p, "GradientType")
+        .value("LINEAR", GradientType::Linear)
+        .value("QUADRATIC", GradientType::Quadratic)
+        .value("EASING", GradientType::Easing)
+        .value("DIAGONAL", GradientType::Diagonal)
+        .value("SPHERICAL", GradientType::Spherical)
+        .value("QUADRATIC_SPHERE", GradientType::QuadraticSphere)
+        .value("RADIAL", GradientType::Radial);
+    nb::enum_<WaveType>(p, "WaveType").value("BANDS", WaveType::Bands).value("RINGS", WaveType::Rings);
+    nb::enum_<WaveBandsDirection>(p, "WaveBandsDirection")
+        .value("X", WaveBandsDirection::X)
+        .value("Y", WaveBandsDirection::Y)
+        .value("Z", WaveBandsDirection::Z)
+        .value("DIAGONAL", WaveBandsDirection::Diagonal);
+    nb::enum_<WaveRingsDirection>(p, "WaveRingsDirection")
+        .value("X", WaveRingsDirection::X)
+        .value("Y", WaveRingsDirection::Y)
+        .value("Z", WaveRingsDirection::Z)
+        .value("SPHERICAL", WaveRingsDirection::Spherical);
+    nb::enum_<WaveProfile>(p, "WaveProfile")
+        .value("SIN", WaveProfile::Sin)
+        .value("SAW", WaveProfile::Saw)
+        .value("TRI", WaveProfile::Tri);
+
+    p.def("noise",
+          [](In<float> points, int dimensions, NoiseType type, bool normalize, float scale,
+             float detail, float roughness, float lacunarity, float offset, float gain,
+             float distortion) {
+              NoiseParams q{dimensions, type, normalize, scale, detail, roughness, lacunarity,
+                            offset, gain, distortion};
+              return evaluate_many(points, 4, [&](const Vec3& v, float w, float* out) {
+                  NoiseResult r = noise_texture(v, w, q);
+                  out[0] = r.fac, out[1] = r.color.x, out[2] = r.color.y, out[3] = r.color.z;
+              });
+          },
+          nb::arg("points"), nb::arg("dimensions"), nb::arg("type"), nb::arg("normalize"),
+          nb::arg("scale"), nb::arg("detail"), nb::arg("roughness"), nb::arg("lacunarity"),
+          nb::arg("offset"), nb::arg("gain"), nb::arg("distortion"),
+          "(n, 4): Fac, Color at each (x, y, z, w).");
+    p.def("voronoi",
+          [](In<float> points, int dimensions, VoronoiFeature feature, VoronoiMetric metric,
+             bool normalize, float scale, float detail, float roughness, float lacunarity,
+             float smoothness, float exponent, float randomness) {
+              VoronoiParams q{dimensions, feature, metric, normalize, scale, detail, roughness,
+                              lacunarity, smoothness, exponent, randomness};
+              return evaluate_many(points, 9, [&](const Vec3& v, float w, float* out) {
+                  VoronoiResult r = voronoi_texture(v, w, q);
+                  float row[9] = {r.distance, r.color.x, r.color.y, r.color.z, r.position.x,
+                                  r.position.y, r.position.z, r.w, r.radius};
+                  std::copy(row, row + 9, out);
+              });
+          },
+          nb::arg("points"), nb::arg("dimensions"), nb::arg("feature"), nb::arg("metric"),
+          nb::arg("normalize"), nb::arg("scale"), nb::arg("detail"), nb::arg("roughness"),
+          nb::arg("lacunarity"), nb::arg("smoothness"), nb::arg("exponent"), nb::arg("randomness"),
+          "(n, 9): Distance, Color, Position, W, Radius at each (x, y, z, w).");
+    p.def("gradient",
+          [](In<float> points, GradientType type) {
+              return evaluate_many(points, 1, [&](const Vec3& v, float, float* out) {
+                  out[0] = gradient_texture(v, type);
+              });
+          },
+          nb::arg("points"), nb::arg("type"), "(n, 1): Fac.");
+    p.def("checker",
+          [](In<float> points, float scale) {
+              return evaluate_many(points, 1, [&](const Vec3& v, float, float* out) {
+                  out[0] = checker_texture(v, scale);
+              });
+          },
+          nb::arg("points"), nb::arg("scale"), "(n, 1): Fac (1: Color1, 0: Color2).");
+    p.def("wave",
+          [](In<float> points, WaveType type, WaveBandsDirection bands, WaveRingsDirection rings,
+             WaveProfile profile, float scale, float distortion, float detail, float detail_scale,
+             float detail_roughness, float phase) {
+              WaveParams q{type, bands, rings, profile, scale, distortion, detail, detail_scale,
+                           detail_roughness, phase};
+              return evaluate_many(points, 1, [&](const Vec3& v, float, float* out) {
+                  out[0] = wave_texture(v, q);
+              });
+          },
+          nb::arg("points"), nb::arg("type"), nb::arg("bands_direction"),
+          nb::arg("rings_direction"), nb::arg("profile"), nb::arg("scale"), nb::arg("distortion"),
+          nb::arg("detail"), nb::arg("detail_scale"), nb::arg("detail_roughness"), nb::arg("phase"),
+          "(n, 1): Fac.");
+}
+
 }  // namespace
 
 void bind_textures(nb::module_& m) {
     bind_image_texture(m);
+    bind_procedural(m);
 }
 
 }  // namespace tempera

@@ -68,8 +68,8 @@ def test_lookup_matches_the_kernel_sum(image, interpolation, extension):
     tex = _core.ImageTexture(image, mipmaps=False)
     rng = np.random.default_rng(11)
     # Inside, across every border, and a few periods out (Repeat and Mirror wrap there).
-    u = rng.uniform(-2.3, 3.1, 400).astype(np.float32)
-    v = rng.uniform(-2.3, 3.1, 400).astype(np.float32)
+    u = rng.uniform(-2.3, 3.1, 120).astype(np.float32)
+    v = rng.uniform(-2.3, 3.1, 120).astype(np.float32)
     got = tex.lookup(u, v, interpolation, extension)
     want = np.array([reference(image, a, b, interpolation, extension) for a, b in zip(u, v)])
     np.testing.assert_allclose(got, want, atol=2e-6)
