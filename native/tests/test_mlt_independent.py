@@ -234,3 +234,23 @@ def test_a_black_scene_stays_black_and_finite(settings):
     img, s, r = render(S.black(), algorithm="remlt", **settings)
     assert (img == 0).all() and np.isfinite(img).all()
     assert r.progress() == 1.0
+
+
+def test_settings_that_would_exhaust_memory_are_refused_by_name():
+    # The bootstrap no longer grows with the budget; what still could is bounded up front.
+    with pytest.raises(SceneError, match="chains"):
+        Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=4, chains=100_000_000))
+    with pytest.raises(SceneError, match="max bounces"):
+        Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=4, threads=1,
+                                                     max_bounces=100_000))
+    # A budget of 10^6 spp allocates no more than 1 spp does (the old bootstrap: 24 bytes
+    # per tenth of a sample, 600 MB here).
+    def rss_mb():
+        with open("/proc/self/status") as f:
+            return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:")) / 1024
+
+    before = rss_mb()
+    r = Renderer(S.lit_plane(size=16), RenderSettings(algorithm="remlt", spp=1_000_000, threads=1,
+                                                      chains=256))
+    assert rss_mb() - before < 50
+    assert r.workers[0].stats()["bootstrap_done"] == 0
