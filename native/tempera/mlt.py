@@ -355,6 +355,7 @@ def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
         "step_size": [float(np.mean([p["step_scale"][k] for p in per])) * s2 for k in range(K)],
         "tempered_restarts": total("tempered_restarts"),
         "round_trips_per_second": total("round_trips") / elapsed,
+        "extra_independent_samples": total("extra_independent_samples"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }
