@@ -88,7 +88,7 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "below it. Larger ratios reach a flat top level with fewer levels, but "
                     "adjacent levels overlap less and swap less often")
     independent_level: BoolProperty(
-        name="Independent Top Level", default=False,
+        name="Independent Top Level", default=True,
         description="REMLT: the hottest level draws every path afresh, exactly as the path "
                     "tracer does, and hands fresh paths down the ladder as restarts. Costs "
                     "one level's share of the paths; on scenes the path tracer handles well "
@@ -100,7 +100,7 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "tracer's strengths (even noise, no bright spots); less leaves more "
                     "paths to the Metropolis levels for hard light")
     adapt_rounds: IntProperty(
-        name="Ladder Pilot Rounds", default=0, min=0, max=20, soft_max=6,
+        name="Ladder Pilot Rounds", default=4, min=0, max=20, soft_max=6,
         description="REMLT: rounds of a short pilot (about 5% of the samples, discarded) "
                     "that moves the levels so that every pair swaps equally often. 0 keeps "
                     "the Relaxation Ratio's ladder")

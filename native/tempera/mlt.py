@@ -11,10 +11,16 @@ The films carry their derivative with respect to b, and every large-step proposa
 more uniform sample of I, so images are corrected to b pooled from all workers' bootstrap
 and large-step samples (src/splat_film.h): that error keeps shrinking as the render runs.
 
-Defaults (issue 5 tunes them from measurements):
-- levels = 4 with a geometric ladder eps_k = b * eps_ratio^(k-1), eps_ratio = 4: eps = b*(0, 1, 4, 16).
-  Level 1 puts half its mass on the uniform part, level 3 about 94%: the top level
-  explores almost uniformly, and the constant ratio keeps adjacent levels' overlaps alike.
+Defaults (issue 5 tuned the ladder, issue 11 the independent level and the pilot, from
+bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
+- levels = 4 with a geometric ladder eps_k = b * eps_ratio^(k-1), eps_ratio = 4, whose top
+  level is the independent one (independent_level): eps = b*(0, 1, 4, inf). At 5 s it beat
+  the all-Metropolis ladder b*(0, 1, 4, 16) on cornell_area, caustic, indirect_door and
+  glossy_interreflection (not on veach-mis).
+- a pilot of 4 rounds (adapt_rounds) places the two middle levels at equal swap rejection;
+  step sizes are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
+  the independent level takes one path per ladder step (independent_share = 0: shares of
+  0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.

@@ -45,9 +45,9 @@ class RenderSettings:
     bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
-    independent_level: bool = False  # remlt: the hottest level is eps = inf (mlt.py)
+    independent_level: bool = True  # remlt: the hottest level is eps = inf (mlt.py)
     independent_share: float = 0.0  # remlt: its share of the paths; 0: one per ladder step
-    adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
+    adapt_rounds: int = 4           # remlt: pilot rounds that place the levels (mlt.py)
     target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
     def validate(self) -> None:

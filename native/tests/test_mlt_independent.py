@@ -194,7 +194,8 @@ def test_extra_points_need_an_independent_top():
     with pytest.raises(ValueError, match="independent top"):
         _core.ToyMetropolis(connected_grid(), eps=np.array([0.0, 1.0]), extra_independent=2)
     with pytest.raises(SceneError, match="independent"):
-        Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=4, independent_share=0.5))
+        Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=4, independent_share=0.5,
+                                                     independent_level=False))
 
 
 def test_an_independent_share_renders_the_path_tracers_image(plane, plane_reference):

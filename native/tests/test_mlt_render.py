@@ -150,7 +150,7 @@ def test_k1_remlt_equals_pssmlt_to_the_bit(plane):
     for seed in (0, 1):
         p, ps, _ = render(plane, algorithm="pssmlt", seed=seed, threads=2)
         r, rs, _ = render(plane, algorithm="remlt", levels=1, seed=seed, threads=2,
-                          exchange_interval=3, eps_ratio=10.0)
+                          exchange_interval=3, eps_ratio=10.0, independent_level=False)
         assert np.array_equal(p, r)
         assert ps["acceptance"] == rs["acceptance"]
 
@@ -184,7 +184,8 @@ def test_paths_that_overflow_float32_are_rejected_and_counted(algorithm):
 # -- the renderer API ---------------------------------------------------------------------
 
 def test_stats_report_the_metropolis_rates(plane):
-    img, s, r = render(plane, algorithm="remlt", levels=3, seed=1, chains=300, threads=2)
+    img, s, r = render(plane, algorithm="remlt", levels=3, seed=1, chains=300, threads=2,
+                       independent_level=False, adapt_rounds=0)  # the geometric ladder as given
     K = 3
     for key in ("acceptance", "effective_samples", "large_steps"):
         assert len(s[key]) == K
