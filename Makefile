@@ -14,7 +14,7 @@ EXTENSION := dist/tempera-$(shell sed -n 's/^version = "\(.*\)"/\1/p' addon/blen
 EXTENSION_SOURCES := $(shell find addon native pyproject.toml -type f -not -path '*/__pycache__/*')
 
 .PHONY: setup native render test scenes references bench clean extension venv313 venv42 test-bpy53
-.PHONY: bench-quality bench-quality-docs
+.PHONY: bench-quality bench-quality-docs bench-mitsuba bench-peers
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -82,6 +82,16 @@ bench: setup
 # plots and the section again from the stored results, rendering nothing.
 bench-quality: setup
 	$(PY) bench/error_vs_time.py $(BENCH_QUALITY_ARGS)
+
+# Mitsuba 3 for the benchmark only: its own venv under bench/mitsuba/, Debian's libllvm19
+# unpacked beside it (bench/mitsuba/README.md). bench-peers: Mitsuba 3 beside Tempera and
+# Cycles on three scenes (about 20 minutes), results in bench/results/quality_peers.json and
+# docs/BENCHMARKS_PEERS.md.
+bench-mitsuba:
+	sh bench/mitsuba/setup.sh
+
+bench-peers: setup bench-mitsuba
+	$(PY) bench/error_vs_time.py --peers $(BENCH_QUALITY_ARGS)
 
 bench-quality-docs: $(VENV)/.installed
 	$(PY) bench/error_vs_time.py --report-only $(BENCH_QUALITY_ARGS)

@@ -46,6 +46,9 @@ def parse(argv=None):
     g = p.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="a few minutes (report under out/)")
     g.add_argument("--full", action="store_true", help="budgets 1-60 s, studies at 16 s")
+    g.add_argument("--peers", action="store_true",
+                   help="Mitsuba 3 beside Tempera and Cycles on three scenes (results "
+                        "bench/results/quality_peers.json, docs/BENCHMARKS_PEERS.md)")
     p.add_argument("--report-only", action="store_true",
                    help="render nothing: plots and docs from the stored results")
     p.add_argument("--no-report", action="store_true", help="render and store, write no docs")
@@ -67,7 +70,8 @@ def parse(argv=None):
 
 
 def config_from(args) -> cfg.Config:
-    c = dataclasses.replace(cfg.PRESETS["quick" if args.quick else "full" if args.full else "standard"])
+    c = dataclasses.replace(cfg.PRESETS["quick" if args.quick else "full" if args.full else
+                                        "peers" if args.peers else "standard"])
     for field, value in (("scenes", args.scenes), ("algorithms", args.algorithms),
                          ("budgets", args.budgets), ("seeds", args.seeds),
                          ("study_budget", args.study_budget), ("study_seeds", args.study_seeds),
@@ -111,10 +115,14 @@ def report(results: Path, doc_path: Path, command: str) -> list[Path]:
 
 def main(argv=None) -> int:
     args = parse(argv)
-    results = args.results or (QUICK_OUT / "quality.json" if args.quick else RESULTS / "quality.json")
-    doc_path = args.docs or (QUICK_OUT / "BENCHMARKS.md" if args.quick else DOCS / "BENCHMARKS.md")
+    results = args.results or (QUICK_OUT / "quality.json" if args.quick else
+                               RESULTS / "quality_peers.json" if args.peers else
+                               RESULTS / "quality.json")
+    doc_path = args.docs or (QUICK_OUT / "BENCHMARKS.md" if args.quick else
+                             DOCS / "BENCHMARKS_PEERS.md" if args.peers else DOCS / "BENCHMARKS.md")
     command = "make bench-quality" + (" BENCH_QUALITY_ARGS=--quick" if args.quick else
-                                      " BENCH_QUALITY_ARGS=--full" if args.full else "")
+                                      " BENCH_QUALITY_ARGS=--full" if args.full else
+                                      " BENCH_QUALITY_ARGS=--peers" if args.peers else "")
     if not args.report_only:
         from suite import runner
         c = config_from(args)

@@ -84,6 +84,37 @@ def _seconds(text) -> float:
     return total
 
 
+MITSUBA = ROOT / "bench" / "mitsuba"
+
+
+def render_mitsuba(data, seconds: float, seed: int, threads: int) -> RenderOutput:
+    """Mitsuba 3's path tracer (llvm_ad_rgb) on Tempera's own SceneData, translated by
+    bench/mitsuba/translate.py, in its own venv; its kernels compile before the clock
+    starts (bench/mitsuba/render.py)."""
+    import json
+    import subprocess
+
+    sys.path.insert(0, str(MITSUBA))
+    from export import scene_arrays
+
+    python = MITSUBA / ".venv" / "bin" / "python"
+    if not python.exists():
+        raise RuntimeError("Mitsuba 3 is not installed: run bench/mitsuba/setup.sh")
+    with tempfile.TemporaryDirectory() as directory:
+        npz, out = Path(directory) / "scene.npz", Path(directory) / "image.npy"
+        np.savez(npz, **scene_arrays(data))
+        command = (f'. "{MITSUBA}/env.sh" && exec "{python}" "{MITSUBA}/render.py" "{npz}" '
+                   f'"{out}" --seconds {seconds} --seed {seed} --threads {threads}')
+        r = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"Mitsuba failed:\n{r.stderr}")
+        info = json.loads(r.stdout.strip().splitlines()[-1])
+        image = np.load(out)
+    stats = {"spp": info["spp"], "samples_per_second": info["samples_per_second"],
+             "elapsed": info["wall"]}
+    return RenderOutput(image, info["wall"], info["wall"], info["cpu"], stats)
+
+
 def prepare_cycles(scene, threads: int) -> None:
     """The unbiased settings every comparison uses (scenes/unbiased_cycles.py), a sample
     count that the time limit always cuts short, and a fixed thread count."""

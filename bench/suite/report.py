@@ -36,7 +36,8 @@ TARGETS = [
     dict(scene="cornell_area", algorithm="remlt", against="pt", limit=1.5,
          text="REMLT's relative MSE <= 1.5x Tempera PT's on `cornell_area`", spots=False),
 ]
-COLORS = {"pt": "tab:blue", "pssmlt": "tab:orange", "remlt": "tab:green", "cycles": "tab:gray"}
+COLORS = {"pt": "tab:blue", "pssmlt": "tab:orange", "remlt": "tab:green", "cycles": "tab:gray",
+          "mitsuba": "tab:brown"}
 SCENE_COLORS = {"caustic": "tab:red", "indirect_door": "tab:purple"}
 
 
@@ -510,6 +511,8 @@ def section(doc, img_prefix: str, command: str, images: dict, notes: str = "") -
         ratio_table("pssmlt", "Relative MSE ratios against PSSMLT (below 1: better than PSSMLT)")
     if "cycles" in algos:
         ratio_table("cycles", "Relative MSE ratios against Cycles (below 1: better than Cycles)")
+    if "mitsuba" in algos:
+        ratio_table("mitsuba", "Relative MSE ratios against Mitsuba 3 (below 1: better than Mitsuba 3)")
     metric_table(lambda s: "rel_mse", "Relative MSE (reference noise removed)")
     metric_table(lambda s: "bright_spots", "Bright-spot pixels (of 16384)", 3)
     metric_table(flip_metric, "Mean HDR-FLIP", 3, "`caustic`: the fixed exposure range; others: FLIP's own.")
@@ -652,18 +655,20 @@ def write(doc: dict, crops: dict | None, doc_path: Path, img_dir: Path, command:
     add_cpu_adjusted(doc)
     written = []
     images = {}
+    # Presets other than the standard one keep their own plots (the peers run's, say).
+    stem = "quality" if doc["preset"] in ("standard", "quick", "full") else f"quality_{doc['preset']}"
     for scene in doc["config"]["scenes"]:
-        p = img_dir / f"quality_time_{scene}.png"
+        p = img_dir / f"{stem}_time_{scene}.png"
         plot_error_vs_time(doc, scene, p)
         images[scene] = p.name
         written.append(p)
     if any(r["role"] == "study" for r in doc["records"]):
-        p = img_dir / "quality_sweeps.png"
+        p = img_dir / f"{stem}_sweeps.png"
         plot_sweeps(doc, p)
         images["sweeps"] = p.name
         written.append(p)
     if crops and doc.get("crop") and "reference" in crops and len(crops) > 1:
-        p = img_dir / "quality_caustic_crops.png"
+        p = img_dir / f"{stem}_caustic_crops.png"
         plot_crops(doc, crops, p)
         images["crops"] = p.name
         written.append(p)

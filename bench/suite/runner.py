@@ -245,6 +245,8 @@ def run(c: cfg.Config, results: Path, resume: bool = False, log=print) -> dict:
                 crops["reference"] = ref[oy:oy + c.crop_size, ox:ox + c.crop_size].astype(np.float16)
         if job["algorithm"] == "cycles":
             out = renderers.render_cycles(scene, job["budget"], job["seed"], c.threads)
+        elif job["algorithm"] == "mitsuba":
+            out = renderers.render_mitsuba(data, job["budget"], job["seed"], c.threads)
         else:
             out = renderers.render_tempera(data, job["algorithm"], job["budget"], job["seed"],
                                            c.threads, job["params"])
