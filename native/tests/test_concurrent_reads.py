@@ -24,8 +24,10 @@ def plane():
 
 
 def settings(algorithm, spp, **extra):
+    # No pilot: its length follows the sample budget, so renders with different budgets
+    # would not trace the same chains.
     return RenderSettings(algorithm=algorithm, spp=spp, threads=1, seed=5, chains=CHAINS,
-                          bootstrap=BOOTSTRAP, **extra)
+                          bootstrap=BOOTSTRAP, adapt_rounds=0, **extra)
 
 
 def spp_for_generations(plane, g):
