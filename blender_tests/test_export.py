@@ -419,10 +419,8 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
 
 
 @pytest.mark.parametrize("socket, v, text", [
-    ("Coat Weight", 0.5, "input 'Coat Weight' = 0.5 is not supported"),
     ("Sheen Weight", 0.2, "input 'Sheen Weight' = 0.2 is not supported"),
     ("Subsurface Weight", 1.0, "input 'Subsurface Weight' = 1 is not supported"),
-    ("Alpha", 0.5, "input 'Alpha' = 0.5 is not supported"),
 ])
 def test_principled_ignored_inputs_warn(scene, export, socket, v, text):
     mat = principled("Fancy", Roughness=0.0)
@@ -448,31 +446,58 @@ def test_linked_input_warns_and_uses_the_default(scene, export):
     ]
 
 
+def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
+    mat = principled("Layered", Roughness=0.3, Alpha=0.75, Coat_Weight=0.5, Coat_IOR=1.6,
+                     Coat_Roughness=0.1, Coat_Tint=(0.9, 0.8, 0.7, 1), Diffuse_Roughness=0.4)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['transparent', 'coat', 'plastic']
+    transparent, coat, plastic = m.lobes
+    assert transparent.weight == pytest.approx(0.25)
+    assert coat.weight == pytest.approx(0.375) and coat.ior == pytest.approx(1.6)
+    assert coat.roughness == pytest.approx(0.1) and coat.color == pytest.approx((0.9, 0.8, 0.7))
+    assert plastic.weight == pytest.approx(0.75) and plastic.diffuse_roughness == pytest.approx(0.4)
+    assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
+
+
 def test_unknown_shader_node_is_grey_diffuse(scene, export):
-    mat, node = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    mat, node = shader_material("Odd", 'ShaderNodeBsdfToon')
     m, warnings = export_material(export, mat)
     assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', (0.8, 0.8, 0.8))]
-    assert warnings == [f"material 'Odd': node '{node.name}' of type ShaderNodeBsdfTranslucent "
+    assert warnings == [f"material 'Odd': node '{node.name}' of type ShaderNodeBsdfToon "
                         "is not supported; rendered as grey diffuse"]
 
 
-def test_diffuse_roughness_warns(scene, export):
+def test_translucent_and_transparent(scene, export):
+    mat, _ = shader_material("Thin", 'ShaderNodeBsdfTranslucent', Color=(0.1, 0.2, 0.3, 1))
+    m, warnings = export_material(export, mat)
+    assert warnings == [] and [lobe.kind for lobe in m.lobes] == ['translucent']
+    assert m.lobes[0].color == pytest.approx((0.1, 0.2, 0.3))
+
+
+def test_diffuse_roughness_is_oren_nayar(scene, export):
     mat, node = shader_material("Rough", 'ShaderNodeBsdfDiffuse', Color=(0.1, 0.2, 0.3, 1),
                                 Roughness=0.5)
     m, warnings = export_material(export, mat)
-    assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', pytest.approx((0.1, 0.2, 0.3)))]
-    assert warnings == [f"material 'Rough': Diffuse BSDF '{node.name}' has roughness 0.5 "
-                        "(Oren-Nayar); rendered as Lambert"]
+    assert warnings == []
+    assert [(lobe.kind, lobe.color, lobe.roughness) for lobe in m.lobes] == [
+        ('diffuse', pytest.approx((0.1, 0.2, 0.3)), 0.5)]
 
 
-def test_glossy_multiscatter_is_rendered_as_ggx(scene, export):
+def test_glossy_multiscatter(scene, export):
     mat, node = shader_material("Shiny", 'ShaderNodeBsdfGlossy', Roughness=0.25)
     node.distribution = 'MULTI_GGX'
     m, warnings = export_material(export, mat)
     (lobe,) = m.lobes
-    assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25)
-    assert warnings == [f"material 'Shiny': node '{node.name}' uses the MULTI_GGX distribution; "
-                        "rendered as GGX"]
+    assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25) and lobe.multiscatter
+    assert warnings == []
+
+
+def test_anisotropy_without_tangents_warns(scene, export):
+    mat, node = shader_material("Brushed", 'ShaderNodeBsdfGlossy', Roughness=0.25, Anisotropy=0.5)
+    m, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Brushed': node '{node.name}' input 'Anisotropy' = 0.5 needs "
+                        "surface tangents, which are not exported yet; rendered isotropic"]
 
 
 def test_glossy_ggx_and_glass(scene, export):
@@ -531,7 +556,7 @@ def test_emission_material(scene, export):
 
 def test_warnings_are_per_material_not_per_use(scene, export):
     add_camera()
-    mat, _ = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    mat, _ = shader_material("Odd", 'ShaderNodeBsdfToon')
     for i in range(3):
         add_mesh(f"Use{i}", materials=[mat])
     sd = export()

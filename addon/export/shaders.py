@@ -16,12 +16,8 @@ BLACK = (0.0, 0.0, 0.0)
 
 # Principled BSDF inputs Tempera ignores, with the value at which ignoring them is exact.
 PRINCIPLED_IGNORED = {
-    'Coat Weight': 0.0,
     'Sheen Weight': 0.0,
     'Subsurface Weight': 0.0,
-    'Alpha': 1.0,
-    'Anisotropic': 0.0,
-    'Diffuse Roughness': 0.0,
     'Thin Film Thickness': 0.0,
 }
 
@@ -66,10 +62,18 @@ class ShaderEvaluator:
         return [Lobe('diffuse', color=GREY)], BLACK
 
     def _distribution(self, node, roughness):
+        """True for Multiscatter GGX; other distributions than GGX warn."""
         # At roughness 0 every microfacet distribution is the same perfect mirror.
-        if node.distribution != 'GGX' and roughness > 0.0:
+        if node.distribution not in ('GGX', 'MULTI_GGX') and roughness > 0.0:
             self.log.add(f"{self.owner}: node '{node.name}' uses the {node.distribution} "
                          f"distribution; rendered as GGX")
+        return node.distribution == 'MULTI_GGX'
+
+    def _no_tangent(self, node, name, value):
+        # The exporter has no tangents yet; Cycles too is isotropic without one.
+        if value != 0.0:
+            self.log.add(f"{self.owner}: node '{node.name}' input '{name}' = {value:g} needs "
+                         f"surface tangents, which are not exported yet; rendered isotropic")
 
     def _input(self, node, name):
         return nodes.value(node.inputs[name])
@@ -77,28 +81,31 @@ class ShaderEvaluator:
     # Node handlers, one per supported node.type (see HANDLERS).
 
     def _bsdf_diffuse(self, node):
-        roughness = self._input(node, 'Roughness')
-        if roughness > 0.0:
-            self.log.add(f"{self.owner}: Diffuse BSDF '{node.name}' has roughness "
-                         f"{roughness:g} (Oren-Nayar); rendered as Lambert")
-        return [Lobe('diffuse', color=self._input(node, 'Color'))], BLACK
+        # Roughness > 0 is Cycles' energy-preserving Oren-Nayar.
+        return [Lobe('diffuse', color=self._input(node, 'Color'),
+                     roughness=self._input(node, 'Roughness'))], BLACK
+
+    def _bsdf_translucent(self, node):
+        return [Lobe('translucent', color=self._input(node, 'Color'))], BLACK
+
+    def _bsdf_transparent(self, node):
+        return [Lobe('transparent', color=self._input(node, 'Color'))], BLACK
 
     def _bsdf_glossy(self, node):
         roughness = self._input(node, 'Roughness')
-        self._distribution(node, roughness)
-        if self._input(node, 'Anisotropy') != 0.0:
-            self.log.add(f"{self.owner}: Glossy BSDF '{node.name}' input 'Anisotropy' is "
-                         f"not supported; ignored")
-        return [Lobe('glossy', color=self._input(node, 'Color'), roughness=roughness)], BLACK
+        multiscatter = self._distribution(node, roughness)
+        self._no_tangent(node, 'Anisotropy', self._input(node, 'Anisotropy'))
+        return [Lobe('glossy', color=self._input(node, 'Color'), roughness=roughness,
+                     multiscatter=multiscatter)], BLACK
 
     def _bsdf_glass(self, node):
         roughness = self._input(node, 'Roughness')
-        self._distribution(node, roughness)
+        multiscatter = self._distribution(node, roughness)
         if self._input(node, 'Thin Film Thickness') != 0.0:
             self.log.add(f"{self.owner}: Glass BSDF '{node.name}' input 'Thin Film Thickness' "
                          f"is not supported; ignored")
         return [Lobe('glass', color=self._input(node, 'Color'), roughness=roughness,
-                     ior=self._input(node, 'IOR'))], BLACK
+                     ior=self._input(node, 'IOR'), multiscatter=multiscatter)], BLACK
 
     def _emission(self, node):
         strength = self._input(node, 'Strength')
@@ -127,24 +134,40 @@ class ShaderEvaluator:
         transmission = min(max(self._input(node, 'Transmission Weight'), 0.0), 1.0)
         roughness = self._input(node, 'Roughness')
         ior = self._input(node, 'IOR')
-        self._distribution(node, roughness)
+        alpha = min(max(self._input(node, 'Alpha'), 0.0), 1.0)
+        coat = max(self._input(node, 'Coat Weight'), 0.0)
+        multiscatter = self._distribution(node, roughness)
+        self._no_tangent(node, 'Anisotropic', self._input(node, 'Anisotropic'))
+        tint = self._input(node, 'Specular Tint')
+        # Cycles' order, top to bottom: alpha's pass-through, the coat, then the base, whose
+        # lobes the coat scales by the light it leaves.
         lobes = [
-            Lobe('metal', color=base, roughness=roughness,
-                 tint=self._input(node, 'Specular Tint'), weight=metallic),
-            Lobe('glass', color=base, roughness=roughness, ior=ior,
-                 weight=(1.0 - metallic) * transmission),
-            Lobe('plastic', color=base, roughness=roughness, ior=ior,
+            Lobe('transparent', color=(1.0, 1.0, 1.0), weight=1.0 - alpha),
+            Lobe('coat', color=self._input(node, 'Coat Tint'), ior=self._input(node, 'Coat IOR'),
+                 roughness=self._input(node, 'Coat Roughness'), weight=alpha * coat),
+            Lobe('metal', color=base, roughness=roughness, tint=tint, weight=alpha * metallic,
+                 multiscatter=multiscatter),
+            Lobe('glass', color=base, roughness=roughness, ior=ior, multiscatter=multiscatter,
+                 weight=alpha * (1.0 - metallic) * transmission),
+            Lobe('plastic', color=base, roughness=roughness, ior=ior, tint=tint,
                  specular=2.0 * self._input(node, 'Specular IOR Level'),
-                 weight=(1.0 - metallic) * (1.0 - transmission)),
+                 diffuse_roughness=self._input(node, 'Diffuse Roughness'),
+                 multiscatter=multiscatter,
+                 weight=alpha * (1.0 - metallic) * (1.0 - transmission)),
         ]
         strength = self._input(node, 'Emission Strength')
-        emission = tuple(c * strength for c in self._input(node, 'Emission Color'))
+        emission = tuple(c * strength * alpha for c in self._input(node, 'Emission Color'))
+        if coat > 0.0 and strength > 0.0 and any(emission):
+            self.log.add(f"{self.owner}: Principled BSDF '{node.name}': emission under a coat "
+                         f"is not attenuated by it (Cycles attenuates it); rendered unattenuated")
         return [lobe for lobe in lobes if lobe.weight > 0.0], emission
 
     HANDLERS = {
         'BSDF_DIFFUSE': _bsdf_diffuse,
         'BSDF_GLOSSY': _bsdf_glossy,
         'BSDF_GLASS': _bsdf_glass,
+        'BSDF_TRANSLUCENT': _bsdf_translucent,
+        'BSDF_TRANSPARENT': _bsdf_transparent,
         'BSDF_PRINCIPLED': _bsdf_principled,
         'EMISSION': _emission,
         'BACKGROUND': _background,

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bsdf_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
 #include "path_tracer.h"
@@ -192,5 +193,6 @@ NB_MODULE(_core, m) {
             return d;
         });
 
+    bind_bsdf_probe(m);
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
 }

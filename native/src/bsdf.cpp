@@ -1,194 +1,357 @@
 #include "bsdf.h"
 
+#include "albedo_tables.h"
 #include "microfacet.h"
 
 namespace tempera {
 
 namespace {
 
+using Component = Bsdf::Component;
+using Model = Bsdf::Model;
+
 inline Vec3 cosine_hemisphere(float u1, float u2) {
     float r = std::sqrt(u1), phi = 2.f * kPi * u2;
     return {r * std::cos(phi), r * std::sin(phi), safe_sqrt(1.f - u1)};
 }
+inline float average(const Vec3& v) { return (v.x + v.y + v.z) * (1.f / 3.f); }
+inline Vec3 saturate(const Vec3& v) { return {clamp01(v.x), clamp01(v.y), clamp01(v.z)}; }
+inline Vec3 min1(const Vec3& v) { return {std::min(v.x, 1.f), std::min(v.y, 1.f), std::min(v.z, 1.f)}; }
+inline bool is_white(const Vec3& v) { return v.x == 1.f && v.y == 1.f && v.z == 1.f; }
 
-// Plastic: a white GGX coat with dielectric Fresnel over a Lambertian base, which receives
-// the energy the coat lets through as seen from wo (an albedo-scaling approximation).
-inline float coat_fresnel(const Lobe& l, float cos_i) {
-    return std::min(1.f, l.specular * fresnel_dielectric(cos_i, l.ior));
+// A vector in the frame of a component whose tangent is turned from the shading frame's.
+inline Vec3 to_lobe(const Component& c, const Vec3& v) {
+    return {c.cos_rot * v.x + c.sin_rot * v.y, c.cos_rot * v.y - c.sin_rot * v.x, v.z};
 }
-inline float coat_probability(const Lobe& l, const Vec3& wo) {
-    float f = coat_fresnel(l, wo.z);
-    float p = f / (f + (1.f - f) * luminance(l.color) + 1e-8f);
-    return std::min(std::max(p, 0.05f), 0.95f);
-}
-
-inline Vec3 microfacet_fresnel(const Lobe& l, float cos_oh) {
-    if (l.kind == LobeKind::Metal) return fresnel_f82(cos_oh, l.color, l.tint);
-    if (l.kind == LobeKind::Plastic) return Vec3(coat_fresnel(l, cos_oh));
-    return l.color;  // Glossy BSDF: no Fresnel, weighted by its colour
+inline Vec3 from_lobe(const Component& c, const Vec3& v) {
+    return {c.cos_rot * v.x - c.sin_rot * v.y, c.sin_rot * v.x + c.cos_rot * v.y, v.z};
 }
 
-// Reflection by a GGX lobe (glossy, metal, or the plastic coat). Both wo.z, wi.z > 0.
-inline Vec3 eval_ggx_reflection(const Lobe& l, const Vec3& wo, const Vec3& wi, float& pdf) {
+inline Vec3 fresnel(const Component& c, float cos_oh) {
+    switch (c.fresnel) {
+        case Bsdf::Fresnel::F82: return fresnel_f82(cos_oh, c.f0, c.b);
+        case Bsdf::Fresnel::Remapped:
+            return mix(c.f0, Vec3(1.f), dielectric_remap(fresnel_dielectric(cos_oh, c.eta), c.eta));
+        case Bsdf::Fresnel::Dielectric: return Vec3(fresnel_dielectric(cos_oh, c.eta));
+        case Bsdf::Fresnel::One: break;
+    }
+    return Vec3(1.f);
+}
+
+// Multiple-scattering energy compensation as Cycles applies it (after Kulla and Conty 2017):
+// 1 / E(wo) makes a white lobe reflect all it receives; with a coloured Fresnel whose
+// cosine-weighted average is Fss, each further bounce inside the microsurface takes Fss once
+// more. The factor multiplies f; E times it is what Cycles calls the darkening.
+Vec3 energy_factor(float E, float E_average, const Vec3& Fss) {
+    float missing = (1.f - E) / std::max(E, 1e-4f);
+    if (is_white(Fss)) return Vec3(1.f + missing);
+    Vec3 Fms = Fss * E_average / (Vec3(1.f) - Fss * (1.f - E_average));
+    return Vec3(1.f) + Fms * missing;
+}
+
+// Reflection by a GGX component. Both wo.z, wi.z > 0.
+Vec3 eval_reflection(const Component& c, const Vec3& wo_frame, const Vec3& wi_frame, float& pdf) {
+    Vec3 wo = to_lobe(c, wo_frame), wi = to_lobe(c, wi_frame);
     Vec3 h = normalize(wo + wi);
-    GGX ggx{l.alpha};
+    GGX ggx(c.ax, c.ay);
     float cos_oh = dot(wo, h);
     if (cos_oh <= 0.f) { pdf = 0.f; return Vec3(0.f); }
     pdf = ggx.pdf_visible(wo, h) / (4.f * cos_oh);
-    float scale = ggx.D(h) * ggx.G2(wo, wi) / (4.f * wo.z * wi.z);
-    return microfacet_fresnel(l, cos_oh) * scale;
+    return fresnel(c, cos_oh) * (ggx.D(h) * ggx.G2(wo, wi) / (4.f * wo.z * wi.z));
 }
 
 // A rough dielectric (Walter et al. 2007). eta = n_t / n_i seen from wo. No 1/eta^2
 // radiance scaling: it cancels on every path that enters and leaves a closed object.
-Vec3 eval_rough_glass(const Lobe& l, float eta, const Vec3& wo, const Vec3& wi, float& pdf) {
-    GGX ggx{l.alpha};
+float eval_rough_glass(float alpha, float eta, const Vec3& wo, const Vec3& wi, float& pdf) {
+    GGX ggx(alpha);
     pdf = 0.f;
     if (wi.z > 0.f) {
         Vec3 h = normalize(wo + wi);
         float cos_oh = dot(wo, h);
-        if (cos_oh <= 0.f) return Vec3(0.f);
+        if (cos_oh <= 0.f) return 0.f;
         float F = fresnel_dielectric(cos_oh, eta);
         pdf = F * ggx.pdf_visible(wo, h) / (4.f * cos_oh);
-        return l.color * (F * ggx.D(h) * ggx.G2(wo, wi) / (4.f * wo.z * wi.z));
+        return F * ggx.D(h) * ggx.G2(wo, wi) / (4.f * wo.z * wi.z);
     }
     Vec3 h = wo + wi * eta;
     float hl = length(h);
-    if (!(hl > 0.f)) return Vec3(0.f);
+    if (!(hl > 0.f)) return 0.f;
     h = h / hl;
     if (h.z < 0.f) h = -h;
     float cos_oh = dot(wo, h), cos_ih = dot(wi, h);
-    if (cos_oh <= 0.f || cos_ih >= 0.f) return Vec3(0.f);
+    if (cos_oh <= 0.f || cos_ih >= 0.f) return 0.f;
     float F = fresnel_dielectric(cos_oh, eta);
     float denom = cos_oh + eta * cos_ih;
     float jacobian = eta * eta * std::fabs(cos_ih) / (denom * denom);
     pdf = (1.f - F) * ggx.pdf_visible(wo, h) * jacobian;
-    float value = (1.f - F) * ggx.D(h) * ggx.G2(wo, wi) * std::fabs(cos_oh) * jacobian /
-                  (wo.z * std::fabs(wi.z));
-    return l.color * value;
-}
-
-// One lobe's f and pdf (smooth parts only). reflect tells the geometric side of wi.
-Vec3 eval_lobe(const Lobe& l, float eta, const Vec3& wo, const Vec3& wi, bool reflect, float& pdf) {
-    pdf = 0.f;
-    bool delta = l.alpha < kDeltaAlpha;
-    switch (l.kind) {
-        case LobeKind::Diffuse:
-            if (!reflect || wi.z <= 0.f) return Vec3(0.f);
-            pdf = wi.z * kInvPi;
-            return l.color * kInvPi;
-        case LobeKind::Glossy:
-        case LobeKind::Metal:
-            if (delta || !reflect || wi.z <= 0.f) return Vec3(0.f);
-            return eval_ggx_reflection(l, wo, wi, pdf);
-        case LobeKind::Glass:
-            if (delta || reflect != (wi.z > 0.f)) return Vec3(0.f);
-            return eval_rough_glass(l, eta, wo, wi, pdf);
-        case LobeKind::Plastic: {
-            if (!reflect || wi.z <= 0.f) return Vec3(0.f);
-            float p_coat = coat_probability(l, wo);
-            Vec3 f = l.color * (kInvPi * (1.f - coat_fresnel(l, wo.z)));
-            pdf = (1.f - p_coat) * wi.z * kInvPi;
-            if (!delta) {
-                float coat_pdf;
-                f += eval_ggx_reflection(l, wo, wi, coat_pdf);
-                pdf += p_coat * coat_pdf;
-            }
-            return f;
-        }
-    }
-    return Vec3(0.f);
+    return (1.f - F) * ggx.D(h) * ggx.G2(wo, wi) * std::fabs(cos_oh) * jacobian /
+           (wo.z * std::fabs(wi.z));
 }
 
 }  // namespace
 
-Bsdf::Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo) {
+Bsdf::Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo,
+           const Vec3* tangent) {
     bool front = dot(wo, hit.ng) >= 0.f;
     ng_ = front ? hit.ng : -hit.ng;
     Vec3 ns = front ? hit.ns : -hit.ns;
     // A shading normal facing away from wo would make the local frame meaningless.
     if (dot(ns, wo) <= 0.f) ns = ng_;
     frame_ = Frame(ns);
+    if (tangent) {
+        Vec3 t = *tangent - ns * dot(*tangent, ns);
+        float len = length(t);
+        if (len > 1e-6f && std::isfinite(len)) {
+            frame_.s = t / len;
+            frame_.t = cross(ns, frame_.s);
+            anisotropic_frame_ = true;
+        }
+    }
+    wo_world_ = wo;
     wo_ = frame_.to_local(wo);
     wo_.z = std::max(wo_.z, 1e-7f);
-    lobes_ = scene.lobes.data() + material.first_lobe;
-    num_lobes_ = material.num_lobes;
     smooth_ = material.has_smooth_lobe;
-    for (int i = 0; i < num_lobes_; ++i) total_weight_ += lobes_[i].select_weight;
-    for (int i = 0; i < num_lobes_; ++i)
-        if (lobes_[i].kind == LobeKind::Glass) eta_ = front ? lobes_[i].ior : 1.f / lobes_[i].ior;
+    const Lobe* lobes = scene.lobes.data() + material.first_lobe;
+    Vec3 layer(1.f);  // what the layers above (coat, sheen) leave to the next lobe
+    for (int i = 0; i < material.num_lobes; ++i) add_lobe(lobes[i], layer, front);
+    for (int i = 0; i < num_; ++i) total_select_ += comps_[i].select;
 }
 
-Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
-    pdf = 0.f;
-    if (!(total_weight_ > 0.f)) return Vec3(0.f);
-    Vec3 wi = frame_.to_local(wi_world);
-    bool reflect = dot(wi_world, ng_) > 0.f;
-    Vec3 f(0.f);
-    for (int i = 0; i < num_lobes_; ++i) {
-        float lobe_pdf;
-        f += eval_lobe(lobes_[i], eta_, wo_, wi, reflect, lobe_pdf);
-        pdf += lobes_[i].select_weight * lobe_pdf;
-    }
-    pdf /= total_weight_;
-    return f;
+Component& Bsdf::add(Model model, const Vec3& weight) {
+    Component& c = comps_[num_++];
+    c.model = model;
+    c.fresnel = Fresnel::One;
+    c.delta = model == Model::Transparent;
+    c.weight = weight;
+    c.select = average(weight);
+    c.ax = c.ay = 0.f;
+    c.cos_rot = 1.f;
+    c.sin_rot = 0.f;
+    c.f0 = c.b = Vec3(0.f);
+    c.eta = 1.f;
+    return c;
 }
 
-bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
-    if (!(total_weight_ > 0.f)) return false;
-    // Pick a lobe, then reuse the leftover of u_lobe for choices inside the lobe.
-    float target = u_lobe * total_weight_;
-    int chosen = num_lobes_ - 1;
-    float before = 0.f;
-    for (int i = 0; i < num_lobes_; ++i) {
-        if (target < before + lobes_[i].select_weight || i == num_lobes_ - 1) { chosen = i; break; }
-        before += lobes_[i].select_weight;
-    }
-    const Lobe& l = lobes_[chosen];
-    float p_lobe = l.select_weight / total_weight_;
-    float u_inner = clamp01((target - before) / std::max(l.select_weight, 1e-30f));
-    u_inner = std::min(u_inner, kOneMinusEpsilon);
-    bool delta = l.alpha < kDeltaAlpha;
-    Vec3 wi;
+void Bsdf::add_lobe(const Lobe& l, Vec3& layer, bool front) {
+    const Vec3 raw = l.color / l.weight;  // the colour before the mix weight
+    const float mu = wo_.z;
+    // GGX alphas: Cycles' Glossy BSDF convention for anisotropy, isotropic without a tangent.
+    auto setup_ggx = [&](Component& c, bool may_be_anisotropic) {
+        c.ax = c.ay = l.alpha;
+        float a = l.anisotropy;
+        if (may_be_anisotropic && anisotropic_frame_ && std::fabs(a) > 1e-4f) {
+            c.ax = clamp01(a > 0.f ? l.alpha * (1.f - a) : l.alpha / (1.f + a));
+            c.ay = clamp01(a > 0.f ? l.alpha / (1.f - a) : l.alpha * (1.f + a));
+            c.cos_rot = std::cos(2.f * kPi * l.rotation);
+            c.sin_rot = std::sin(2.f * kPi * l.rotation);
+        }
+        c.delta = c.ax * c.ay < kDeltaAlpha * kDeltaAlpha;
+    };
+    auto rough_of = [](const Component& c) { return std::sqrt(std::sqrt(c.ax * c.ay)); };
+    // Compensates a reflection component; returns its darkening (see energy_factor).
+    auto compensate_reflection = [&](Component& c, const Vec3& Fss) {
+        float rough = rough_of(c);
+        float E = albedo::ggx_E(rough, mu);
+        Vec3 factor = energy_factor(E, albedo::ggx_E_average(rough), Fss);
+        c.weight *= factor;
+        return factor * E;
+    };
+    auto diffuse = [&](const Vec3& weight, float sigma) {
+        if (sigma < 1e-5f) { add(Model::Lambert, weight); return; }
+        add(Model::OrenNayar, weight).oren_nayar = OrenNayar(raw, sigma, mu);
+    };
+
     switch (l.kind) {
         case LobeKind::Diffuse:
-            wi = cosine_hemisphere(u1, u2);
+            diffuse(l.color * layer, l.roughness);
             break;
-        case LobeKind::Glossy:
-        case LobeKind::Metal:
-            if (delta) {
-                wi = Vec3(-wo_.x, -wo_.y, wo_.z);
-                out = {frame_.to_world(wi), microfacet_fresnel(l, wo_.z) / p_lobe, p_lobe, true};
-                return dot(out.wi, ng_) > 0.f;
-            }
-            wi = reflect(wo_, GGX{l.alpha}.sample_visible(wo_, u1, u2));
+        case LobeKind::Translucent:
+            add(Model::Translucent, l.color * layer);
             break;
+        case LobeKind::Transparent:
+            add(Model::Transparent, l.color * layer);
+            break;
+        case LobeKind::Glossy: {  // no Fresnel: the colour weights the lobe
+            Component& c = add(Model::Reflection, l.color * layer);
+            setup_ggx(c, true);
+            if (l.multiscatter) compensate_reflection(c, raw);
+            break;
+        }
+        case LobeKind::Metal: {
+            Component& c = add(Model::Reflection, layer * l.weight);
+            setup_ggx(c, true);
+            c.fresnel = Fresnel::F82;
+            c.f0 = saturate(raw);
+            Vec3 tint = saturate(l.tint);
+            c.b = is_white(tint) ? Vec3(0.f) : f82_tint_b(c.f0, tint);
+            if (l.multiscatter) compensate_reflection(c, fresnel_f82_average(c.f0, c.b));
+            c.select = std::max(average(c.weight * fresnel_f82(mu, c.f0, c.b)), 1e-3f * c.select);
+            break;
+        }
         case LobeKind::Glass: {
-            Vec3 h = delta ? Vec3(0.f, 0.f, 1.f) : GGX{l.alpha}.sample_visible(wo_, u1, u2);
-            float F = fresnel_dielectric(dot(wo_, h), eta_);
-            bool reflected = u_inner < F;
-            if (reflected) wi = reflect(wo_, h);
-            else if (!refract(wo_, h, eta_, wi)) return false;
-            if (delta) {
-                out = {frame_.to_world(wi), l.color / p_lobe, p_lobe * (reflected ? F : 1.f - F), true};
-                bool side_ok = (dot(out.wi, ng_) > 0.f) == reflected;
-                return side_ok;
+            Component& c = add(Model::Glass, l.color * layer);
+            setup_ggx(c, false);
+            c.eta = front ? l.ior : 1.f / l.ior;
+            if (l.multiscatter && !c.delta) {
+                float rough = rough_of(c);
+                c.weight *= energy_factor(albedo::glass_E(rough, mu, c.eta),
+                                          albedo::glass_E_average(rough, c.eta), raw);
             }
             break;
         }
         case LobeKind::Plastic: {
-            float p_coat = coat_probability(l, wo_);
-            if (u_inner < p_coat) {
-                if (delta) {
-                    wi = Vec3(-wo_.x, -wo_.y, wo_.z);
-                    out = {frame_.to_world(wi), Vec3(coat_fresnel(l, wo_.z) / (p_lobe * p_coat)),
-                           p_lobe * p_coat, true};
-                    return dot(out.wi, ng_) > 0.f;
-                }
-                wi = reflect(wo_, GGX{l.alpha}.sample_visible(wo_, u1, u2));
-            } else {
-                wi = cosine_hemisphere(u1, u2);
+            // The Principled BSDF's dielectric base: a GGX specular layer whose Fresnel is the
+            // real curve of the IOR, rescaled by Specular IOR Level and tinted at normal
+            // incidence, over a diffuse base that receives what the layer does not reflect.
+            float f0 = f0_from_ior(l.ior), eta = l.ior;
+            if (l.specular != 1.f) {
+                f0 *= l.specular;
+                eta = ior_from_f0(f0);
+                if (l.ior < 1.f) eta = 1.f / eta;
             }
+            Vec3 below(1.f);
+            if (eta != 1.f) {
+                Component& c = add(Model::Reflection, layer * l.weight);
+                setup_ggx(c, true);
+                c.fresnel = Fresnel::Remapped;
+                c.f0 = saturate(l.tint * f0);
+                c.eta = eta;
+                Vec3 darkening(1.f);
+                if (l.multiscatter) {
+                    float s = dielectric_remap(fresnel_dielectric_average(eta), eta);
+                    darkening = compensate_reflection(c, mix(c.f0, Vec3(1.f), s));
+                }
+                Vec3 albedo = darkening * mix(c.f0, Vec3(1.f), albedo::dielectric_s(rough_of(c), mu, eta));
+                c.select = std::max(average(layer * l.weight * albedo), 1e-3f * c.select);
+                below = Vec3(clamp01(1.f - max_component(albedo)));
+            }
+            diffuse(l.color * layer * below, l.diffuse_roughness);
+            break;
+        }
+        case LobeKind::Coat: {
+            // A clear dielectric layer (always energy-compensated, as Cycles does), whose tint
+            // absorbs along the path through a coat of unit thickness: tint^(1 / cos_t).
+            float ior = std::max(l.ior, 1.f);
+            Component& c = add(Model::Reflection, layer * l.weight);
+            setup_ggx(c, false);
+            c.fresnel = Fresnel::Dielectric;
+            c.eta = ior;
+            Vec3 darkening = compensate_reflection(c, Vec3(fresnel_dielectric_average(ior)));
+            float F = ior > 1.f ? f0_from_ior(ior) + (1.f - f0_from_ior(ior)) *
+                                                     albedo::dielectric_s(rough_of(c), mu, ior)
+                                : 0.f;
+            Vec3 albedo = darkening * F;
+            c.select = std::max(average(layer * l.weight * albedo), 1e-3f * c.select);
+            layer *= Vec3(clamp01(1.f - l.weight * max_component(albedo)));
+            if (!is_white(raw)) {
+                float cos_t = safe_sqrt(1.f - (1.f - mu * mu) / (ior * ior));
+                float depth = 1.f / std::max(cos_t, 1e-4f);
+                Vec3 through(std::pow(std::max(raw.x, 0.f), depth), std::pow(std::max(raw.y, 0.f), depth),
+                             std::pow(std::max(raw.z, 0.f), depth));
+                layer *= mix(Vec3(1.f), through, std::min(l.weight, 1.f));
+            }
+            break;
+        }
+        case LobeKind::Sheen:
+            break;  // not yet: the exporter does not emit it
+    }
+}
+
+Vec3 Bsdf::eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const {
+    pdf = 0.f;
+    switch (c.model) {
+        case Model::Lambert:
+        case Model::OrenNayar:
+            if (!reflect || wi.z <= 0.f) return Vec3(0.f);
+            pdf = wi.z * kInvPi;
+            return c.model == Model::Lambert ? Vec3(kInvPi) : c.oren_nayar.f(wo_, wi);
+        case Model::Translucent:
+            if (reflect || wi.z >= 0.f) return Vec3(0.f);
+            pdf = -wi.z * kInvPi;
+            return Vec3(kInvPi);
+        case Model::Reflection:
+            if (!reflect || wi.z <= 0.f) return Vec3(0.f);
+            return eval_reflection(c, wo_, wi, pdf);
+        case Model::Glass:
+            if (reflect != (wi.z > 0.f)) return Vec3(0.f);
+            return Vec3(eval_rough_glass(c.ax, c.eta, wo_, wi, pdf));
+        case Model::Transparent:
+            break;
+    }
+    return Vec3(0.f);
+}
+
+Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
+    pdf = 0.f;
+    if (!(total_select_ > 0.f)) return Vec3(0.f);
+    Vec3 wi = frame_.to_local(wi_world);
+    bool reflect = dot(wi_world, ng_) > 0.f;
+    Vec3 f(0.f);
+    for (int i = 0; i < num_; ++i) {
+        const Component& c = comps_[i];
+        if (c.delta) continue;
+        float p;
+        Vec3 value = eval_component(c, wi, reflect, p);
+        if (p > 0.f) {
+            f += c.weight * value;
+            pdf += c.select * p;
+        }
+    }
+    pdf /= total_select_;
+    return f;
+}
+
+bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
+    if (!(total_select_ > 0.f)) return false;
+    // Pick a component, then reuse the leftover of u_lobe for choices inside it.
+    float target = u_lobe * total_select_;
+    int chosen = num_ - 1;
+    float before = 0.f;
+    for (int i = 0; i < num_; ++i) {
+        if (target < before + comps_[i].select || i == num_ - 1) { chosen = i; break; }
+        before += comps_[i].select;
+    }
+    const Component& c = comps_[chosen];
+    float p_lobe = c.select / total_select_;
+    float u_inner = clamp01((target - before) / std::max(c.select, 1e-30f));
+    u_inner = std::min(u_inner, kOneMinusEpsilon);
+    Vec3 wi;
+    switch (c.model) {
+        case Model::Lambert:
+        case Model::OrenNayar:
+            wi = cosine_hemisphere(u1, u2);
+            break;
+        case Model::Translucent:
+            wi = cosine_hemisphere(u1, u2);
+            wi.z = -wi.z;
+            break;
+        case Model::Transparent:
+            // Straight on: the ray continues as if the surface were not there.
+            out = {-wo_world_, c.weight / p_lobe, p_lobe, true};
+            return true;
+        case Model::Reflection:
+            if (c.delta) {
+                wi = Vec3(-wo_.x, -wo_.y, wo_.z);
+                out = {frame_.to_world(wi), c.weight * fresnel(c, wo_.z) / p_lobe, p_lobe, true};
+                return dot(out.wi, ng_) > 0.f;
+            } else {
+                Vec3 wo = to_lobe(c, wo_);
+                wi = from_lobe(c, reflect(wo, GGX(c.ax, c.ay).sample_visible(wo, u1, u2)));
+            }
+            break;
+        case Model::Glass: {
+            Vec3 h = c.delta ? Vec3(0.f, 0.f, 1.f) : GGX(c.ax).sample_visible(wo_, u1, u2);
+            float F = fresnel_dielectric(dot(wo_, h), c.eta);
+            bool reflected = u_inner < F;
+            if (reflected) wi = reflect(wo_, h);
+            else if (!refract(wo_, h, c.eta, wi)) return false;
+            if (c.delta) {
+                out = {frame_.to_world(wi), c.weight / p_lobe, p_lobe * (reflected ? F : 1.f - F), true};
+                return (dot(out.wi, ng_) > 0.f) == reflected;
+            }
+            // A rough facet can send either branch to the other side of the macro surface;
+            // eval() would take such a direction for the other branch, so it is dropped.
+            if ((wi.z > 0.f) != reflected) return false;
             break;
         }
     }

@@ -1,8 +1,12 @@
-// A material's BSDF at one surface point: the sum of its lobes (diffuse, GGX glossy,
-// dielectric glass, F82 metal, and a Fresnel-coated diffuse "plastic" for the Principled
-// BSDF's dielectric base). Sampling picks one lobe by its albedo estimate; evaluation sums
-// all smooth lobes, so the mixture pdf is exact and MIS works.
+// A material's BSDF at one surface point: its lobes, expanded into components the way Cycles
+// builds closures. A component is one scattering model with a weight that already holds
+// everything that depends only on wo: the colour, the layers above it (coat and sheen pass
+// on the light they do not reflect; a plastic's specular layer does the same for its
+// diffuse base) and multiple-scattering energy compensation. Sampling picks one component by
+// its albedo estimate; evaluation sums all smooth components, so the mixture pdf is exact
+// and MIS works.
 #pragma once
+#include "lobes/oren_nayar.h"
 #include "math.h"
 #include "scene.h"
 
@@ -17,8 +21,10 @@ struct BsdfSample {
 
 class Bsdf {
   public:
-    // wo points away from the surface, towards where the ray came from.
-    Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo);
+    // wo points away from the surface, towards where the ray came from. tangent (optional,
+    // world space) orients anisotropic lobes; without it they are isotropic, as in Cycles.
+    Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo,
+         const Vec3* tangent = nullptr);
 
     bool has_smooth_lobe() const { return smooth_; }
     // f (without the cosine) and the mixture pdf for a direction wi; smooth lobes only.
@@ -29,14 +35,35 @@ class Bsdf {
     // The geometric normal turned to the side of wo.
     const Vec3& facing_normal() const { return ng_; }
 
+    enum class Model : uint8_t { Lambert, OrenNayar, Translucent, Reflection, Glass, Transparent };
+    enum class Fresnel : uint8_t { One, F82, Remapped, Dielectric };
+    // Plain data, set in full by add(): a Bsdf is built at every hit.
+    struct Component {
+        Model model;
+        Fresnel fresnel;
+        bool delta;
+        Vec3 weight;                // multiplies f
+        float select;               // relative sampling weight
+        float ax, ay;               // GGX alphas along the (rotated) tangent and bitangent
+        float cos_rot, sin_rot;     // the lobe's tangent, turned from the frame's
+        Vec3 f0, b;                 // F82: f0 and b; Remapped: the tinted f0
+        float eta;                  // Remapped, Dielectric, Glass: n_t / n_i seen from wo
+        OrenNayar oren_nayar;
+    };
+
   private:
+    void add_lobe(const Lobe& lobe, Vec3& layer, bool front);
+    Component& add(Model model, const Vec3& weight);
+    Vec3 eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const;
+
     Frame frame_;
     Vec3 ng_;
+    Vec3 wo_world_;
     Vec3 wo_;            // local
-    float eta_ = 1.5f;   // n_transmitted / n_incident for glass lobes, from the side of wo
-    const Lobe* lobes_;
-    int num_lobes_;
-    float total_weight_ = 0;
+    bool anisotropic_frame_ = false;
+    Component comps_[kMaxComponents];
+    int num_ = 0;
+    float total_select_ = 0;
     bool smooth_;
 };
 

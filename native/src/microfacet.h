@@ -1,25 +1,30 @@
-// GGX microfacet distribution with height-correlated Smith shadowing, and Fresnel terms.
-// All directions are in the local shading frame, z along the normal.
+// GGX microfacet distribution (anisotropic, height-correlated Smith shadowing) and the
+// Fresnel terms of Blender's BSDFs. All directions are in the local shading frame, z along
+// the normal, x along the anisotropy tangent.
 #pragma once
 #include "math.h"
 
 namespace tempera {
 
+inline float sqr(float v) { return v * v; }
+
 struct GGX {
-    float alpha;
+    float ax, ay;  // alpha along the tangent and the bitangent
+
+    explicit GGX(float alpha) : ax(alpha), ay(alpha) {}
+    GGX(float alpha_x, float alpha_y) : ax(alpha_x), ay(alpha_y) {}
 
     float D(const Vec3& h) const {
-        float c2 = h.z * h.z;
-        if (c2 <= 0.f) return 0.f;
-        float a2 = alpha * alpha;
-        float k = c2 * (a2 - 1.f) + 1.f;
-        return a2 / (kPi * k * k);
+        if (h.z <= 0.f) return 0.f;
+        Vec3 s(h.x / ax, h.y / ay, h.z);
+        float l2 = dot(s, s);
+        return 1.f / (kPi * ax * ay * l2 * l2);
     }
     float lambda(const Vec3& w) const {
         float c2 = w.z * w.z;
         if (c2 <= 0.f) return 0.f;
-        float tan2 = std::max(1.f - c2, 0.f) / c2;
-        return 0.5f * (-1.f + std::sqrt(1.f + alpha * alpha * tan2));
+        float t = (sqr(ax * w.x) + sqr(ay * w.y)) / c2;
+        return 0.5f * (-1.f + std::sqrt(1.f + t));
     }
     float G1(const Vec3& w) const { return 1.f / (1.f + lambda(w)); }
     float G2(const Vec3& wo, const Vec3& wi) const { return 1.f / (1.f + lambda(wo) + lambda(wi)); }
@@ -32,7 +37,7 @@ struct GGX {
     }
     // Samples a visible normal (Heitz 2018): stretch, sample the projected hemisphere, unstretch.
     Vec3 sample_visible(const Vec3& wo, float u1, float u2) const {
-        Vec3 wh = normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
+        Vec3 wh = normalize(Vec3(ax * wo.x, ay * wo.y, wo.z));
         float len2 = wh.x * wh.x + wh.y * wh.y;
         Vec3 t1 = len2 > 0.f ? Vec3(-wh.y, wh.x, 0.f) / std::sqrt(len2) : Vec3(1.f, 0.f, 0.f);
         Vec3 t2 = cross(wh, t1);
@@ -41,7 +46,7 @@ struct GGX {
         float s = 0.5f * (1.f + wh.z);
         p2 = (1.f - s) * safe_sqrt(1.f - p1 * p1) + s * p2;
         Vec3 nh = t1 * p1 + t2 * p2 + wh * safe_sqrt(1.f - p1 * p1 - p2 * p2);
-        return normalize(Vec3(alpha * nh.x, alpha * nh.y, std::max(nh.z, 1e-7f)));
+        return normalize(Vec3(ax * nh.x, ay * nh.y, std::max(nh.z, 1e-7f)));
     }
 };
 
@@ -57,21 +62,45 @@ inline float fresnel_dielectric(float cos_i, float eta) {
     return 0.5f * (rs * rs + rp * rp);
 }
 
-// Schlick's Fresnel with the F82 tint of the Principled BSDF's metals: the tint scales the
+inline float f0_from_ior(float ior) { return sqr((ior - 1.f) / (ior + 1.f)); }
+inline float ior_from_f0(float f0) {
+    float s = std::sqrt(std::min(std::max(f0, 0.f), 0.99f));
+    return (1.f + s) / (1.f - s);
+}
+
+// The cosine-weighted hemispherical average of fresnel_dielectric, 2 * int F(mu) mu dmu:
+// the rational fits Cycles uses for multiple-scattering Fresnel (max error about 1e-3).
+inline float fresnel_dielectric_average(float eta) {
+    if (eta < 1.f) return 0.997118f + eta * (0.1014f - eta * (0.965241f + eta * 0.130607f));
+    return (eta - 1.f) / (4.08567f + 1.00071f * eta);
+}
+
+// The Principled BSDF's dielectric Fresnel: the real Fresnel curve of eta, remapped so that
+// it starts at the (tinted) f0 instead of the real F0 and still reaches 1 at grazing angles.
+inline float dielectric_remap(float fresnel_real, float eta) {
+    float f0 = f0_from_ior(eta);
+    return clamp01((fresnel_real - f0) / (1.f - f0));
+}
+inline Vec3 mix(const Vec3& a, const Vec3& b, float t) { return a + (b - a) * t; }
+
+// Schlick's Fresnel with the F82 tint of the Principled BSDF's metals: b lowers the
 // reflectance near 82 degrees, where real metals dip (Hoffman 2019, "Fresnel equations
-// considered harmful"). cos(82°) is taken as 1/7.
-inline Vec3 fresnel_f82(float cos_i, const Vec3& f0, const Vec3& tint) {
+// considered harmful"), so that it is the tint times Schlick's value there.
+inline Vec3 f82_tint_b(const Vec3& f0, const Vec3& tint) {
+    constexpr float kCosBar = 1.f / 7.f, m = 1.f - kCosBar;
+    float m5 = m * m * m * m * m;
+    Vec3 schlick = mix(f0, Vec3(1.f), m5);
+    return schlick * (1.f / (kCosBar * m5 * m)) * (Vec3(1.f) - tint);
+}
+inline Vec3 fresnel_f82(float cos_i, const Vec3& f0, const Vec3& b) {
     cos_i = clamp01(cos_i);
-    constexpr float kCosBar = 1.f / 7.f;
-    auto schlick = [&](float c, float f) { float m = 1.f - c; return f + (1.f - f) * m * m * m * m * m; };
-    Vec3 out;
-    float mb = 1.f - kCosBar, mb6 = mb * mb * mb * mb * mb * mb;
-    float m = 1.f - cos_i, m6 = m * m * m * m * m * m;
-    for (int k = 0; k < 3; ++k) {
-        float a = schlick(kCosBar, f0[k]) * (1.f - tint[k]) / (kCosBar * mb6);
-        out[k] = clamp01(schlick(cos_i, f0[k]) - a * cos_i * m6);
-    }
-    return out;
+    float m = 1.f - cos_i, m5 = m * m * m * m * m;
+    Vec3 f = mix(f0, Vec3(1.f), m5) - b * (cos_i * m5 * m);
+    return {clamp01(f.x), clamp01(f.y), clamp01(f.z)};
+}
+// Its cosine-weighted average: Schlick's averages to f0 + (1 - f0) / 21, the b term to b / 126.
+inline Vec3 fresnel_f82_average(const Vec3& f0, const Vec3& b) {
+    return mix(f0, Vec3(1.f), 1.f / 21.f) - b * (1.f / 126.f);
 }
 
 inline Vec3 reflect(const Vec3& w, const Vec3& n) { return n * (2.f * dot(w, n)) - w; }

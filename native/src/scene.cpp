@@ -1,33 +1,57 @@
 #include "scene.h"
 
 #include <stdexcept>
+#include <string>
+
+#include "albedo_tables.h"
 
 namespace tempera {
 
 namespace {
 
+// Record layout: kind, rgb colour, alpha, ior, rgb tint, specular, anisotropy, rotation,
+// multiscatter, weight, roughness, diffuse roughness.
 Lobe unpack_lobe(const float* r) {
     Lobe lobe;
     int kind = int(r[0]);
-    if (kind < 0 || kind > int(LobeKind::Plastic)) throw std::invalid_argument("unknown lobe kind");
+    if (kind < 0 || kind >= kNumLobeKinds) throw std::invalid_argument("unknown lobe kind");
     lobe.kind = LobeKind(kind);
     lobe.color = load3(r + 1);
-    lobe.alpha = std::max(r[4], 0.f);
+    lobe.alpha = std::min(std::max(r[4], 0.f), 1.f);
     lobe.ior = r[5];
     lobe.tint = load3(r + 6);
-    lobe.specular = r[9];
+    lobe.specular = std::max(r[9], 0.f);
+    lobe.anisotropy = std::min(std::max(r[10], -0.99f), 0.99f);
+    lobe.rotation = r[11];
+    lobe.multiscatter = r[12] != 0.f;
+    lobe.weight = r[13];
+    lobe.roughness = clamp01(r[14]);
+    lobe.diffuse_roughness = clamp01(r[15]);
     if (!(lobe.ior > 0.f)) throw std::invalid_argument("a lobe has an IOR that is not positive");
+    if (!(lobe.weight > 0.f)) throw std::invalid_argument("a lobe has a weight that is not positive");
     float albedo = luminance(lobe.color);
     // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
-    if (lobe.kind == LobeKind::Plastic) albedo += 0.04f * lobe.specular;
+    if (lobe.kind == LobeKind::Plastic) albedo += 0.04f * lobe.specular * lobe.weight;
+    if (lobe.kind == LobeKind::Coat) albedo = 0.04f * lobe.weight;
     lobe.select_weight = std::max(albedo, 0.f);
     return lobe;
 }
 
+// A lobe next-event estimation can use: one that is not a mirror or a pass-through.
 bool is_smooth(const Lobe& lobe) {
-    return lobe.kind == LobeKind::Diffuse || lobe.kind == LobeKind::Plastic ||
-           lobe.alpha >= kDeltaAlpha;
+    switch (lobe.kind) {
+        case LobeKind::Diffuse: case LobeKind::Plastic: case LobeKind::Sheen:
+        case LobeKind::Translucent:
+            return true;
+        case LobeKind::Transparent:
+            return false;
+        default:
+            return lobe.alpha >= kDeltaAlpha;
+    }
 }
+
+// How many BSDF components a lobe becomes at a hit (a plastic is a specular and a diffuse).
+int num_components(const Lobe& lobe) { return lobe.kind == LobeKind::Plastic ? 2 : 1; }
 
 Lamp unpack_lamp(const float* r) {
     Lamp lamp;
@@ -67,6 +91,7 @@ void Scene::build(const float* lobe_records, int num_lobes, const float* materia
     lobes.clear();
     for (int i = 0; i < num_lobes; ++i) lobes.push_back(unpack_lobe(lobe_records + i * kLobeRecord));
     materials.clear();
+    bool needs_reflection_tables = false, needs_glass_tables = false;
     for (int i = 0; i < num_materials; ++i) {
         const float* r = material_records + i * kMaterialRecord;
         Material m;
@@ -75,10 +100,21 @@ void Scene::build(const float* lobe_records, int num_lobes, const float* materia
         m.num_lobes = int(r[4]);
         if (m.first_lobe < 0 || m.num_lobes < 0 || m.first_lobe + m.num_lobes > num_lobes)
             throw std::invalid_argument("a material's lobe range is out of bounds");
-        for (int k = 0; k < m.num_lobes; ++k)
-            m.has_smooth_lobe |= is_smooth(lobes[m.first_lobe + k]);
+        int components = 0;
+        for (int k = 0; k < m.num_lobes; ++k) {
+            const Lobe& lobe = lobes[m.first_lobe + k];
+            m.has_smooth_lobe |= is_smooth(lobe);
+            components += num_components(lobe);
+            needs_reflection_tables |= lobe.kind == LobeKind::Plastic || lobe.kind == LobeKind::Coat ||
+                                       (lobe.multiscatter && lobe.kind != LobeKind::Glass);
+            needs_glass_tables |= lobe.multiscatter && lobe.kind == LobeKind::Glass;
+        }
+        if (components > kMaxComponents)
+            throw std::invalid_argument("a material has more BSDF lobes than the core supports (" +
+                                        std::to_string(kMaxComponents) + ")");
         materials.push_back(m);
     }
+    albedo::prepare(needs_reflection_tables, needs_glass_tables);
     lamps.clear();
     std::vector<double> power;
     for (int i = 0; i < num_lamps; ++i) {

@@ -11,22 +11,38 @@
 namespace tempera {
 
 // Layouts of the packed records that tempera/native_scene.py builds.
-constexpr int kLobeRecord = 16;      // kind, rgb, alpha, ior, tint rgb, specular, ...
+constexpr int kLobeRecord = 16;      // see unpack_lobe in scene.cpp
 constexpr int kMaterialRecord = 8;   // emission rgb, first lobe, lobe count, ...
 constexpr int kLightRecord = 24;     // see tempera/lights.py
 
-enum class LobeKind : int { Diffuse = 0, Glossy = 1, Glass = 2, Metal = 3, Plastic = 4 };
+// The lobe kinds of Blender's BSDF nodes. Sheen and Coat are layers: they scale every lobe
+// listed after them in the same material by the light they leave (Cycles' closure layering).
+enum class LobeKind : int {
+    Diffuse = 0, Glossy = 1, Glass = 2, Metal = 3, Plastic = 4, Sheen = 5, Coat = 6,
+    Translucent = 7, Transparent = 8,
+};
+constexpr int kNumLobeKinds = 9;
 
 struct Lobe {
     LobeKind kind;
-    Vec3 color;          // albedo or specular colour, times the mix weight
+    Vec3 color;          // albedo, specular colour or tint, times the mix weight
     float alpha;         // GGX alpha = roughness^2; below kDeltaAlpha the lobe is a mirror
     float ior;
-    Vec3 tint;           // metal: F82 tint
-    float specular;      // plastic: Fresnel scale
-    float select_weight; // how often sampling picks this lobe
+    Vec3 tint;           // metal: F82 tint; plastic: specular tint
+    float specular;      // plastic: Fresnel scale (2 x Specular IOR Level)
+    float weight = 1;    // the mix weight in color, for the terms that are not linear in it
+    // Glossy BSDF convention: alpha_x = alpha (1 - a), alpha_y = alpha / (1 - a) for a > 0,
+    // alpha_x = alpha / (1 + a), alpha_y = alpha (1 + a) for a < 0; |a| <= 0.99.
+    float anisotropy = 0;
+    float rotation = 0;  // of the tangent around the normal, in turns
+    bool multiscatter = false;  // multiple-scattering GGX energy compensation
+    float roughness = 0; // diffuse, translucent: Oren-Nayar sigma; sheen: its roughness
+    float diffuse_roughness = 0;  // plastic: Oren-Nayar sigma of its diffuse base
+    float select_weight; // how often sampling picks this lobe, before the per-hit albedo
 };
 constexpr float kDeltaAlpha = 1e-4f;
+// A material's lobes, expanded per hit into at most this many BSDF components.
+constexpr int kMaxComponents = 24;
 
 struct Material {
     Vec3 emission;       // two-sided radiance

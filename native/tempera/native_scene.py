@@ -10,7 +10,9 @@ from . import _core
 from .lights import light_power, light_records
 from .scene_data import SceneData, SceneError
 
-LOBE_KINDS = {"diffuse": 0, "glossy": 1, "glass": 2, "metal": 3, "plastic": 4}
+LOBE_KINDS = {"diffuse": 0, "glossy": 1, "glass": 2, "metal": 3, "plastic": 4, "sheen": 5,
+              "coat": 6, "translucent": 7, "transparent": 8}
+MAX_COMPONENTS = 24  # native/src/scene.h kMaxComponents: a plastic counts twice
 LOBE_RECORD = 16
 MATERIAL_RECORD = 8
 
@@ -23,7 +25,7 @@ def pack_materials(materials) -> tuple[np.ndarray, np.ndarray]:
         for lobe in m.lobes:
             if lobe.kind not in LOBE_KINDS:
                 raise SceneError(f"material '{m.name}': unknown lobe kind '{lobe.kind}'")
-            if lobe.weight <= 0 or not any(c > 0 for c in lobe.color):
+            if lobe.weight <= 0 or (lobe.kind != "coat" and not any(c > 0 for c in lobe.color)):
                 continue  # contributes nothing: model only what the scene needs
             r = np.zeros(LOBE_RECORD, np.float32)
             r[0] = LOBE_KINDS[lobe.kind]
@@ -33,7 +35,17 @@ def pack_materials(materials) -> tuple[np.ndarray, np.ndarray]:
             r[5] = lobe.ior if lobe.ior > 0 else 1.0
             r[6:9] = lobe.tint
             r[9] = lobe.specular
+            r[10] = min(max(float(lobe.anisotropy), -0.99), 0.99)
+            r[11] = lobe.rotation
+            r[12] = 1.0 if lobe.multiscatter else 0.0
+            r[13] = lobe.weight
+            r[14] = min(max(float(lobe.roughness), 0.0), 1.0)
+            r[15] = min(max(float(lobe.diffuse_roughness), 0.0), 1.0)
             lobes.append(r)
+        components = sum(2 if r[0] == LOBE_KINDS["plastic"] else 1 for r in lobes[first:])
+        if components > MAX_COMPONENTS:
+            raise SceneError(f"material '{m.name}' has {components} BSDF lobes; Tempera supports "
+                             f"at most {MAX_COMPONENTS} (simplify its Mix/Add shaders)")
         rec = np.zeros(MATERIAL_RECORD, np.float32)
         rec[0:3] = np.clip(np.asarray(m.emission, np.float64), 0, None)
         rec[3] = first

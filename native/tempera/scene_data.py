@@ -60,14 +60,22 @@ class Light:
 
 @dataclass
 class Lobe:
-    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes."""
-    kind: str                     # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic'
-    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour (the mix weight is separate)
-    roughness: float = 0.0        # Blender roughness; alpha = roughness^2
-    ior: float = 1.5              # glass, plastic
-    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint (Principled 'Specular Tint')
+    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes.
+
+    'coat' and 'sheen' are layers: they scale every lobe listed after them in the same
+    material by the light they leave (Cycles' closure layering), so list them first.
+    """
+    kind: str  # diffuse | glossy | glass | metal | plastic | sheen | coat | translucent | transparent
+    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour / coat tint (the mix weight is separate)
+    roughness: float = 0.0        # Blender roughness; alpha = roughness^2 (diffuse: Oren-Nayar sigma)
+    ior: float = 1.5              # glass, plastic, coat
+    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint; plastic: specular tint (Principled 'Specular Tint')
     specular: float = 1.0         # plastic: Fresnel scale (2 x Principled 'Specular IOR Level')
-    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader
+    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader; coat: its weight
+    multiscatter: bool = False    # glossy, metal, glass, plastic: Multiscatter GGX energy compensation
+    anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
+    rotation: float = 0.0         # of the anisotropy tangent, in turns
+    diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
 
 
 @dataclass
