@@ -22,15 +22,26 @@ def scene_arrays(data) -> dict:
     """The arrays and the JSON header that translate.py needs, from one SceneData."""
     from tempera.lights import light_records
 
+    from tempera.scene_data import World
+
     data.validate()
     cam = data.camera
+    world = data.world if isinstance(data.world, World) else World(color=tuple(data.world))
+    unsupported = []
+    if world.texture is not None:
+        unsupported.append("the world's environment texture (its colour is used)")
+    if cam.projection != "PERSPECTIVE" or cam.aperture_radius > 0:
+        unsupported.append(f"the {cam.projection.lower()} camera"
+                           + (" with depth of field" if cam.aperture_radius > 0 else "")
+                           + " (a pinhole perspective camera is used)")
     header = {
+        "unsupported": unsupported,
         "width": int(cam.width), "height": int(cam.height),
         "half_width": float(cam.half_width), "half_height": float(cam.half_height),
         "shift_x": float(cam.shift_x), "shift_y": float(cam.shift_y),
         "clip_start": float(cam.clip_start), "clip_end": float(min(cam.clip_end, 1e7)),
         "max_bounces": int(data.max_bounces), "filter_width": float(data.filter_width),
-        "world": [float(c) for c in data.world],
+        "world": [float(c) for c in world.color],
         "materials": [{"name": m.name, "emission": [float(c) for c in m.emission],
                        "lobes": [{"kind": l.kind, "color": [float(c) for c in l.color],
                                   "roughness": float(l.roughness), "ior": float(l.ior),

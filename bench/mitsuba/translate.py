@@ -117,7 +117,7 @@ def write_ply(path, positions, triangles, normals, flip=False, lift=0.0) -> None
 
 def scene_dict(mi, header: dict, arrays: dict, directory: str, spp: int = 16) -> tuple[dict, list]:
     """directory: where the meshes are written as PLY files."""
-    warnings: list = []
+    warnings: list = [f"not translated: {u}" for u in header.get("unsupported", [])]
     w, h = header["width"], header["height"]
     m = arrays["camera_to_world"]
     right, up, back, pos = m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3]
@@ -212,6 +212,7 @@ def scene_dict(mi, header: dict, arrays: dict, directory: str, spp: int = 16) ->
             r = float(rec[16])
             if r > 0:
                 scene[f"lamp_{i}"] = {"type": "sphere", "center": rec[1:4].tolist(), "radius": r,
+                                      "bsdf": {"type": "null"},
                                       "emitter": {"type": "area", "radiance": _rgb(emission)}}
             else:
                 scene[f"lamp_{i}"] = {"type": "point", "position": rec[1:4].tolist(),
