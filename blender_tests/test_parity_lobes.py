@@ -20,6 +20,8 @@ import lobe_scenes as ls  # noqa: E402
 from lobe_scenes import principled, shader_node  # noqa: E402
 
 SPP = 64
+# Glass is noisier: enough samples for the power criterion below.
+SPP_FOR = {"glass_multiscatter": 512, "principled_glass": 512}
 SIGMAS = 4.0
 CLAIM = 0.005  # the target for the default Principled material
 
@@ -42,6 +44,9 @@ CASES = {
                                         'Specular Tint': (0.8, 0.9, 1.0, 1)})),
     "glass_multiscatter": dict(sphere_shader=shader_node(
         'ShaderNodeBsdfGlass', distribution='MULTI_GGX', Roughness=0.5, IOR=1.45)),
+    # Principled transmission: each crossing tinted by sqrt(base), the reflection untinted.
+    "principled_glass": dict(sphere_shader=principled(
+        **{'Transmission Weight': 1.0, 'Roughness': 0.2, 'Base Color': (0.8, 0.5, 0.3, 1)})),
     "coat": dict(sphere_shader=principled(
         Roughness=0.5, **{'Base Color': (0.2, 0.4, 0.8, 1), 'Coat Weight': 1.0,
                           'Coat Roughness': 0.1, 'Coat Tint': (0.8, 0.6, 0.4, 1)})),
@@ -56,10 +61,11 @@ ALLOWANCE = {}
 
 
 def means(case, tmp_path, seed=1):
-    ls.build(spp=SPP, **CASES[case])
+    spp = SPP_FOR.get(case, SPP)
+    ls.build(spp=spp, **CASES[case])
     a = ls.render_cycles(str(tmp_path / "a.exr"), seed)
     b = ls.render_cycles(str(tmp_path / "b.exr"), seed + 1)
-    image, variance, data = ls.render_tempera(2 * SPP, seed + 2)
+    image, variance, data = ls.render_tempera(2 * spp, seed + 2)
     pixels = a.shape[0] * a.shape[1]
     cycles = 0.5 * (a + b)
     se = np.sqrt(((a - b) ** 2 / 4).sum(axis=(0, 1)) + variance.sum(axis=(0, 1))) / pixels

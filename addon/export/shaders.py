@@ -104,7 +104,8 @@ class ShaderEvaluator:
         if self._input(node, 'Thin Film Thickness') != 0.0:
             self.log.add(f"{self.owner}: Glass BSDF '{node.name}' input 'Thin Film Thickness' "
                          f"is not supported; ignored")
-        return [Lobe('glass', color=self._input(node, 'Color'), roughness=roughness,
+        color = self._input(node, 'Color')
+        return [Lobe('glass', color=color, tint=color, roughness=roughness,
                      ior=self._input(node, 'IOR'), multiscatter=multiscatter)], BLACK
 
     def _emission(self, node):
@@ -147,7 +148,10 @@ class ShaderEvaluator:
                  roughness=self._input(node, 'Coat Roughness'), weight=alpha * coat),
             Lobe('metal', color=base, roughness=roughness, tint=tint, weight=alpha * metallic,
                  multiscatter=multiscatter),
-            Lobe('glass', color=base, roughness=roughness, ior=ior, multiscatter=multiscatter,
+            # Cycles tints each crossing by sqrt(base), so in and out comes to base once; the
+            # reflection is untinted.
+            Lobe('glass', color=tuple(min(max(c, 0.0), 1.0) ** 0.5 for c in base),
+                 tint=(1.0, 1.0, 1.0), roughness=roughness, ior=ior, multiscatter=multiscatter,
                  weight=alpha * (1.0 - metallic) * transmission),
             Lobe('plastic', color=base, roughness=roughness, ior=ior, tint=tint,
                  specular=2.0 * self._input(node, 'Specular IOR Level'),

@@ -188,14 +188,20 @@ void Bsdf::add_lobe(const Lobe& l, Vec3& layer, bool front) {
             c.select = std::max(average(c.weight * fresnel_f82(mu, c.f0, c.b)), 1e-3f * c.select);
             break;
         }
-        case LobeKind::Glass: {
-            Component& c = add(Model::Glass, l.color * layer);
+        case LobeKind::Glass: {  // reflection tinted by l.tint, transmission by l.color
+            Component& c = add(Model::Glass, layer * l.weight);
             setup_ggx(c, false);
             c.eta = front ? l.ior : 1.f / l.ior;
+            c.f0 = l.tint;
+            c.b = raw;
+            float F = fresnel_dielectric(mu, c.eta);
+            c.select = average(c.weight * (c.f0 * F + c.b * (1.f - F)));
+            c.select = std::max(c.select, 1e-3f * average(c.weight));
             if (l.multiscatter && !c.delta) {
+                // Cycles: the transmission tint stands for the lobe's colour.
                 float rough = rough_of(c);
                 c.weight *= energy_factor(albedo::glass_E(rough, mu, c.eta),
-                                          albedo::glass_E_average(rough, c.eta), raw);
+                                          albedo::glass_E_average(rough, c.eta), c.b);
             }
             break;
         }
@@ -274,7 +280,7 @@ Vec3 Bsdf::eval_component(const Component& c, const Vec3& wi, bool reflect, floa
             return eval_reflection(c, wo_, wi, pdf);
         case Model::Glass:
             if (reflect != (wi.z > 0.f)) return Vec3(0.f);
-            return Vec3(eval_rough_glass(c.ax, c.eta, wo_, wi, pdf));
+            return (reflect ? c.f0 : c.b) * eval_rough_glass(c.ax, c.eta, wo_, wi, pdf);
         case Model::Transparent:
             break;
     }
@@ -346,7 +352,8 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             if (reflected) wi = reflect(wo_, h);
             else if (!refract(wo_, h, c.eta, wi)) return false;
             if (c.delta) {
-                out = {frame_.to_world(wi), c.weight / p_lobe, p_lobe * (reflected ? F : 1.f - F), true};
+                out = {frame_.to_world(wi), c.weight * (reflected ? c.f0 : c.b) / p_lobe,
+                       p_lobe * (reflected ? F : 1.f - F), true};
                 return (dot(out.wi, ng_) > 0.f) == reflected;
             }
             // A rough facet can send either branch to the other side of the macro surface;

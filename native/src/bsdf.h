@@ -46,7 +46,8 @@ class Bsdf {
         float select;               // relative sampling weight
         float ax, ay;               // GGX alphas along the (rotated) tangent and bitangent
         float cos_rot, sin_rot;     // the lobe's tangent, turned from the frame's
-        Vec3 f0, b;                 // F82: f0 and b; Remapped: the tinted f0
+        Vec3 f0, b;                 // F82: f0 and b; Remapped: the tinted f0; Glass: the
+                                    // reflection and transmission tints
         float eta;                  // Remapped, Dielectric, Glass: n_t / n_i seen from wo
         OrenNayar oren_nayar;
     };
@@ -61,7 +62,9 @@ class Bsdf {
     Vec3 wo_world_;
     Vec3 wo_;            // local
     bool anisotropic_frame_ = false;
-    Component comps_[kMaxComponents];
+    // In a union, so that the array is not constructed: a Bsdf is built at every hit and
+    // sets only the components its material has (add() fills each in full).
+    union { Component comps_[kMaxComponents]; };
     int num_ = 0;
     float total_select_ = 0;
     bool smooth_;

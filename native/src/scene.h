@@ -25,10 +25,11 @@ constexpr int kNumLobeKinds = 9;
 
 struct Lobe {
     LobeKind kind;
-    Vec3 color;          // albedo, specular colour or tint, times the mix weight
+    Vec3 color;          // albedo, specular colour or tint (glass: of transmission), times
+                         // the mix weight
     float alpha;         // GGX alpha = roughness^2; below kDeltaAlpha the lobe is a mirror
     float ior;
-    Vec3 tint;           // metal: F82 tint; plastic: specular tint
+    Vec3 tint;           // metal: F82 tint; plastic: specular tint; glass: reflection tint
     float specular;      // plastic: Fresnel scale (2 x Specular IOR Level)
     float weight = 1;    // the mix weight in color, for the terms that are not linear in it
     // Glossy BSDF convention: alpha_x = alpha (1 - a), alpha_y = alpha / (1 - a) for a > 0,

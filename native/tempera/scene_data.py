@@ -66,10 +66,13 @@ class Lobe:
     material by the light they leave (Cycles' closure layering), so list them first.
     """
     kind: str  # diffuse | glossy | glass | metal | plastic | sheen | coat | translucent | transparent
-    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour / coat tint (the mix weight is separate)
+    # albedo / specular colour / coat tint / glass: transmission tint (the mix weight is separate)
+    color: tuple = (0.8, 0.8, 0.8)
     roughness: float = 0.0        # Blender roughness; alpha = roughness^2 (diffuse: Oren-Nayar sigma)
     ior: float = 1.5              # glass, plastic, coat
-    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint; plastic: specular tint (Principled 'Specular Tint')
+    # metal: F82 tint; plastic: specular tint (Principled 'Specular Tint'); glass: reflection tint
+    # (the Glass BSDF's Color; the Principled BSDF's glass reflects untinted)
+    tint: tuple = (1.0, 1.0, 1.0)
     specular: float = 1.0         # plastic: Fresnel scale (2 x Principled 'Specular IOR Level')
     weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader; coat: its weight
     multiscatter: bool = False    # glossy, metal, glass, plastic: Multiscatter GGX energy compensation
