@@ -42,9 +42,11 @@ inline Vec3 fresnel(const Component& c, float cos_oh) {
 // 1 / E(wo) makes a white lobe reflect all it receives; with a coloured Fresnel whose
 // cosine-weighted average is Fss, each further bounce inside the microsurface takes Fss once
 // more. The factor multiplies f; E times it is what Cycles calls the darkening.
-Vec3 energy_factor(float E, float E_average, const Vec3& Fss) {
+Vec3 energy_factor(float E, float E_average, const Vec3& Fss_in) {
     float missing = (1.f - E) / std::max(E, 1e-4f);
-    if (is_white(Fss)) return Vec3(1.f + missing);
+    if (is_white(Fss_in)) return Vec3(1.f + missing);
+    // A colour above 1 (Cycles allows it) would make the series below diverge.
+    Vec3 Fss = saturate(Fss_in);
     Vec3 Fms = Fss * E_average / (Vec3(1.f) - Fss * (1.f - E_average));
     return Vec3(1.f) + Fms * missing;
 }

@@ -288,3 +288,11 @@ def test_tables_agree_with_monte_carlo_albedo():
         mean, se = furnace([Lobe("glossy", color=WHITE, roughness=rough)], theta)
         table = _core.albedo_lookup("ggx_E", rough, math.cos(math.radians(theta)))
         assert abs(mean - table) < 4 * se + 3e-3, (rough, theta, mean, table)
+
+
+@pytest.mark.parametrize("kind", ["glossy", "glass", "metal", "plastic", "diffuse"])
+def test_colours_above_one_stay_finite_and_positive(kind):
+    # At roughness 1 the multiple-scattering series of a colour of 3 would diverge.
+    lobes = [Lobe(kind, color=(3.0, 1.0, 0.0), roughness=1.0, multiscatter=True)]
+    _, weight, _, ok, _ = draw(probe(lobes, direction(60)), n=5000, seed=6)
+    assert ok.any() and np.isfinite(weight).all() and (weight >= 0).all()
