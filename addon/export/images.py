@@ -6,9 +6,11 @@ is Blender's pixel order, so v = 0 samples row 0. The array is shared through a 
 read-only: an image used by many materials or node trees is read once.
 
 Pixels come from the file through OpenImageIO when there is one (packed images through a
-temporary copy of their bytes), and from `image.pixels` only for images that exist in
-Blender alone (generated, or painted and not saved): reading `image.pixels` costs about
-15x the file read (see blender_tests/test_images.py, which measures it). The colour
+temporary copy of their bytes), so that alpha is read as stored and every source takes
+one path; `image.pixels` only for images that exist in Blender alone (generated, or
+painted and not saved). Measured at 1024^2 RGBA on a loaded machine (CPU seconds): the
+OpenImageIO read 0.09, the OCIO conversion 0.12, `image.pixels.foreach_get` 0.035 (the
+raw values; the conversion would still be needed) and `image.pixels[:]` 0.22. The colour
 space conversion is PyOpenColorIO with Blender's own OCIO config, so every colour space
 Blender offers converts as it does in Blender.
 
@@ -72,8 +74,8 @@ def image_texture(image, owner: str, log):
     if cached is not None and cached[0] is pixels:
         return cached[1]
     associated = associates_alpha(image)
-    if _kept_as_srgb_bytes(image) and pixels.shape[:2] != (1, 1):
-        texels = _srgb_bytes(pixels, associated)
+    if _kept_as_srgb_bytes(image):
+        texels = _srgb_bytes(image, pixels, associated)
         texture = _core.ImageTexture(texels, associated_alpha=associated, srgb_encoded=True)
     else:
         texels = pixels.copy()
@@ -85,18 +87,17 @@ def image_texture(image, owner: str, log):
 
 
 def _kept_as_srgb_bytes(image) -> bool:
-    return (not image.is_float and image.colorspace_settings.name == "sRGB"
-            and image.source != 'GENERATED')
+    return not image.is_float and image.colorspace_settings.name == "sRGB"
 
 
-def _srgb_bytes(pixels: np.ndarray, associated: bool) -> np.ndarray:
-    """The 8-bit file's bytes again (the linear values round-trip exactly), as Cycles
-    stores them, scaled to 0-1."""
-    encoded = linear_to_srgb(pixels[..., :3])
-    rgb = np.rint(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.int32)
+def _srgb_bytes(image, pixels: np.ndarray, associated: bool) -> np.ndarray:
+    """The 8-bit file's bytes again (the linear values round-trip exactly), premultiplied
+    the way Cycles premultiplies them, scaled to 0-1."""
     alpha = np.rint(np.clip(pixels[..., 3:4], 0.0, 1.0) * 255.0).astype(np.int32)
-    if associated:
-        rgb = rgb * alpha // 255
+    stored = pixels[..., :3] * pixels[..., 3:4] if image.alpha_mode == 'PREMUL' else pixels[..., :3]
+    rgb = np.rint(np.clip(linear_to_srgb(stored), 0.0, 1.0) * 255.0).astype(np.int32)
+    if associated and image.alpha_mode != 'PREMUL':
+        rgb = rgb * alpha // 255          # integer truncation, as Cycles' byte images
     return (np.concatenate([rgb, alpha], axis=-1) / np.float32(255.0)).astype(np.float32)
 
 

@@ -5,6 +5,7 @@
 // texture uses since Blender 4.1. Cycles hashes the bit patterns of float coordinates,
 // so 0.0 and -0.0 hash differently, here as there.
 #pragma once
+#include <array>
 #include <cstdint>
 
 #include "../math.h"
@@ -114,7 +115,7 @@ inline float unit_float31(uint32_t h) { return float(int32_t(h)) * (1.f / float(
 
 // An integer cell's N hashed components in [0, 1] (Cycles' hash_intN_to_floatN).
 template <int N>
-Point<N> hash_cell(const int (&cell)[N]) {
+Point<N> hash_cell(const std::array<int, N>& cell) {
     uint32_t v[N];
     for (int i = 0; i < N; ++i) v[i] = uint32_t(cell[i]);
     pcg::hash(v);
@@ -125,13 +126,12 @@ Point<N> hash_cell(const int (&cell)[N]) {
 
 // An integer cell's colour: 2D cells hash as (x, y, 0), 4D cells keep three components.
 template <int N>
-Vec3 hash_cell_color(const int (&cell)[N]) {
+Vec3 hash_cell_color(const std::array<int, N>& cell) {
     if constexpr (N == 2) {
-        int c3[3] = {cell[0], cell[1], 0};
-        Point<3> p = hash_cell(c3);
+        Point<3> p = hash_cell<3>({cell[0], cell[1], 0});
         return {p[0], p[1], p[2]};
     } else {
-        Point<N> p = hash_cell(cell);
+        Point<N> p = hash_cell<N>(cell);
         return {p[0], p[1], p[2]};
     }
 }

@@ -1,6 +1,7 @@
 #include "voronoi_texture.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "hash.h"
@@ -66,25 +67,22 @@ void for_each_neighbour(int r, F&& f) {
 // The hash of a neighbour cell: 1D cells hash their float coordinate (lookup3), 2D-4D
 // cells their integer indices (PCG), as Cycles does since Blender 4.1.
 template <int N>
+std::array<int, N> cell_index(const Point<N>& cell, const Point<N>& offset) {
+    std::array<int, N> index;
+    for (int i = 0; i < N; ++i) index[i] = int(cell[i]) + int(offset[i]);
+    return index;
+}
+
+template <int N>
 Point<N> cell_hash(const Point<N>& cell, const Point<N>& offset) {
-    if constexpr (N == 1) {
-        return hash_to_point(cell + offset);
-    } else {
-        int index[N];
-        for (int i = 0; i < N; ++i) index[i] = int(cell[i]) + int(offset[i]);
-        return hash_cell(index);
-    }
+    if constexpr (N == 1) return hash_to_point(cell + offset);
+    else return hash_cell<N>(cell_index(cell, offset));
 }
 
 template <int N>
 Vec3 cell_color(const Point<N>& cell, const Point<N>& offset) {
-    if constexpr (N == 1) {
-        return hash_to_color(cell + offset);
-    } else {
-        int index[N];
-        for (int i = 0; i < N; ++i) index[i] = int(cell[i]) + int(offset[i]);
-        return hash_cell_color(index);
-    }
+    if constexpr (N == 1) return hash_to_color(cell + offset);
+    else return hash_cell_color<N>(cell_index(cell, offset));
 }
 
 template <int N>
