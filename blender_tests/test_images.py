@@ -54,7 +54,7 @@ def files(tmp_path_factory):
 
 
 def cycles_and_tempera(path, interpolation='Linear', extension='REPEAT', colorspace=None,
-                       use_alpha=False, pack=False):
+                       use_alpha=False, pack=False, alpha_mode=None):
     """(Cycles' emitted colour, Tempera's lookup of the same (u, v)), both (N, N, 3)."""
     images.clear_cache()
     probe = EmissionProbe(resolution=N, center=(0.5, 0.5), size=1.7)   # u, v in [-0.35, 1.35]
@@ -64,6 +64,8 @@ def cycles_and_tempera(path, interpolation='Linear', extension='REPEAT', colorsp
         node.image.colorspace_settings.name = colorspace
     if pack:
         node.image.pack()
+    if alpha_mode:
+        node.image.alpha_mode = alpha_mode
     node.interpolation, node.extension = interpolation, extension
     probe.links.new(probe.coordinates.outputs["Object"], node.inputs["Vector"])
     probe.show(node.outputs["Color"])
@@ -92,6 +94,14 @@ def test_srgb_png_with_alpha_matches_cycles(files, interpolation, extension):
 def test_alpha_output_unassociates_like_cycles(files):
     cycles, ours, _ = cycles_and_tempera(files["rgba8"], 'Linear', 'REPEAT', use_alpha=True)
     # Dividing by a small filtered alpha and multiplying back costs a few float ulps more.
+    np.testing.assert_allclose(ours, cycles, atol=1e-5, rtol=2e-4)
+
+
+@pytest.mark.parametrize("alpha_mode", ['PREMUL', 'CHANNEL_PACKED', 'NONE'])
+@pytest.mark.parametrize("use_alpha", [False, True])
+def test_alpha_modes_match_cycles(files, alpha_mode, use_alpha):
+    cycles, ours, _ = cycles_and_tempera(files["rgba8"], 'Linear', 'REPEAT', use_alpha=use_alpha,
+                                         alpha_mode=alpha_mode)
     np.testing.assert_allclose(ours, cycles, atol=1e-5, rtol=2e-4)
 
 

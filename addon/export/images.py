@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections import OrderedDict
+from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -32,7 +33,16 @@ MISSING_RGBA = (1.0, 0.0, 1.0, 1.0)     # Cycles' TEX_IMAGE_MISSING colour
 SCENE_LINEAR = "scene_linear"           # the OCIO role Blender renders in
 CACHE_BYTES = 2 << 30                   # least recently used images beyond this are dropped
 
-_cache: OrderedDict = OrderedDict()     # image key -> (signature, pixels, warnings)
+
+
+class _Loaded(NamedTuple):
+    signature: tuple        # what the pixels depend on (None: never cached)
+    pixels: np.ndarray
+    warnings: list
+    premultiplied: bool     # the stored colour was premultiplied (and has been divided)
+
+
+_cache: OrderedDict = OrderedDict()     # image key -> _Loaded
 _textures: dict = {}                    # image key -> (the pixels it was built from, texture)
 _ocio_config = None
 
@@ -42,19 +52,19 @@ def load_image(image, owner: str, log) -> np.ndarray:
     key = (image.name_full, image.library.filepath if image.library else "")
     signature = _signature(image)
     entry = _cache.get(key)
-    if entry is None or signature is None or entry[0] != signature:
+    if entry is None or signature is None or entry.signature != signature:
         warnings = []
-        pixels = _load(image, warnings)
+        pixels, premultiplied = _load(image, warnings)
         pixels.flags.writeable = False
-        entry = (signature, pixels, warnings)
+        entry = _Loaded(signature, pixels, warnings, premultiplied)
         if signature is not None:
             _cache[key] = entry
             _evict()
     if key in _cache:
         _cache.move_to_end(key)
-    for message in entry[2]:
+    for message in entry.warnings:
         log.add(f"{owner}: {message}")
-    return entry[1]
+    return entry.pixels
 
 
 def image_texture(image, owner: str, log):
@@ -74,8 +84,10 @@ def image_texture(image, owner: str, log):
     if cached is not None and cached[0] is pixels:
         return cached[1]
     associated = associates_alpha(image)
+    entry = _cache.get(key)
+    premultiplied = entry is not None and entry.pixels is pixels and entry.premultiplied
     if _kept_as_srgb_bytes(image):
-        texels = _srgb_bytes(image, pixels, associated)
+        texels = _srgb_bytes(pixels, associated, premultiplied)
         texture = _core.ImageTexture(texels, associated_alpha=associated, srgb_encoded=True)
     else:
         texels = pixels.copy()
@@ -90,13 +102,16 @@ def _kept_as_srgb_bytes(image) -> bool:
     return not image.is_float and image.colorspace_settings.name == "sRGB"
 
 
-def _srgb_bytes(image, pixels: np.ndarray, associated: bool) -> np.ndarray:
+def _srgb_bytes(pixels: np.ndarray, associated: bool, premultiplied: bool) -> np.ndarray:
     """The 8-bit file's bytes again (the linear values round-trip exactly), premultiplied
     the way Cycles premultiplies them, scaled to 0-1."""
     alpha = np.rint(np.clip(pixels[..., 3:4], 0.0, 1.0) * 255.0).astype(np.int32)
-    stored = pixels[..., :3] * pixels[..., 3:4] if image.alpha_mode == 'PREMUL' else pixels[..., :3]
+    stored = pixels[..., :3]
+    if premultiplied:                      # load_image divided by alpha where it could
+        a = pixels[..., 3:4]
+        stored = np.where(a > 0, stored * a, stored)
     rgb = np.rint(np.clip(linear_to_srgb(stored), 0.0, 1.0) * 255.0).astype(np.int32)
-    if associated and image.alpha_mode != 'PREMUL':
+    if associated and not premultiplied:
         rgb = rgb * alpha // 255          # integer truncation, as Cycles' byte images
     return (np.concatenate([rgb, alpha], axis=-1) / np.float32(255.0)).astype(np.float32)
 
@@ -136,7 +151,8 @@ def ocio_config():
 
 # -- loading -------------------------------------------------------------------------------
 
-def _load(image, warnings) -> np.ndarray:
+def _load(image, warnings):
+    """(pixels, whether the stored colour was premultiplied)."""
     name = f"image '{image.name}'"
     if image.source in {'SEQUENCE', 'MOVIE'}:
         warnings.append(f"{name} is an image {image.source.lower()}; only its first frame "
@@ -145,15 +161,18 @@ def _load(image, warnings) -> np.ndarray:
         warnings.append(f"{name} has UDIM tiles; only tile 1001 is used, on UVs 0-1")
     try:
         if image.source == 'GENERATED' or image.is_dirty:
-            pixels, encoded = _from_blender(image)
+            (pixels, encoded), straight_file = _from_blender(image), not image.is_float
         elif image.packed_file is not None:
-            pixels, encoded = _from_packed(image), True
+            (pixels, straight_file), encoded = _from_packed(image), True
         else:
-            pixels, encoded = _from_file(image, _file_path(image)), True
+            (pixels, straight_file), encoded = _from_file(image, _file_path(image)), True
     except (OSError, RuntimeError, ValueError) as error:
         warnings.append(f"{name} cannot be loaded ({error}); rendered magenta, as in Cycles")
-        return np.array(MISSING_RGBA, np.float32).reshape(1, 1, 4)
-    return _to_scene_linear(image, pixels, encoded, warnings)
+        return np.array(MISSING_RGBA, np.float32).reshape(1, 1, 4), False
+    # Cycles premultiplies files that store straight alpha (PNG, TGA...) whatever the alpha
+    # mode says, so 'Premultiplied' applies only where the format can hold it (EXR...).
+    premultiplied = image.alpha_mode == 'PREMUL' and not straight_file and not _is_data(image)
+    return _to_scene_linear(image, pixels, encoded, premultiplied, warnings), premultiplied
 
 
 def _file_path(image) -> str:
@@ -166,8 +185,9 @@ def _file_path(image) -> str:
     return path
 
 
-def _from_file(image, path: str) -> np.ndarray:
-    """The file's own values, (H, W, 4), row 0 at the bottom, alpha as stored."""
+def _from_file(image, path: str):
+    """(the file's own values (H, W, 4), row 0 at the bottom, alpha as stored; whether the
+    format stores straight alpha)."""
     oiio = openimageio()
     config = oiio.ImageSpec()
     # OpenImageIO premultiplies formats that store straight alpha (PNG, TGA...) unless told
@@ -182,13 +202,14 @@ def _from_file(image, path: str) -> np.ndarray:
         if data is None:
             raise OSError(f"'{path}': {inp.geterror()}")
         alpha = spec.alpha_channel
+        straight = spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 1
     finally:
         inp.close()
     data = np.asarray(data, np.float32).reshape(spec.height, spec.width, -1)
-    return _rgba(data[::-1], alpha)
+    return _rgba(data[::-1], alpha), straight
 
 
-def _from_packed(image) -> np.ndarray:
+def _from_packed(image):
     suffix = os.path.splitext(image.filepath_raw or image.filepath)[1] or ".img"
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "packed" + suffix)
@@ -220,12 +241,13 @@ def _rgba(data: np.ndarray, alpha_channel: int) -> np.ndarray:
     return out
 
 
-def _to_scene_linear(image, rgba: np.ndarray, encoded: bool, warnings) -> np.ndarray:
+def _to_scene_linear(image, rgba: np.ndarray, encoded: bool, premultiplied: bool,
+                     warnings) -> np.ndarray:
     if image.alpha_mode == 'NONE':
         rgba[..., 3] = 1.0
     if encoded and not _is_data(image):
         _convert(image, rgba, warnings)
-    if image.alpha_mode == 'PREMUL' and not _is_data(image):
+    if premultiplied:
         # Converted as stored, then unpremultiplied, which is how Cycles reads such files.
         alpha = rgba[..., 3:4]
         np.divide(rgba[..., :3], alpha, out=rgba[..., :3], where=alpha > 0)
@@ -275,8 +297,8 @@ def _signature(image):
 
 
 def _evict() -> None:
-    total = sum(entry[1].nbytes for entry in _cache.values())
+    total = sum(entry.pixels.nbytes for entry in _cache.values())
     while total > CACHE_BYTES and len(_cache) > 1:
-        key, (_, pixels, _) = _cache.popitem(last=False)
+        key, entry = _cache.popitem(last=False)
         _textures.pop(key, None)
-        total -= pixels.nbytes
+        total -= entry.pixels.nbytes
