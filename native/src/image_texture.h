@@ -2,10 +2,11 @@
 // B-spline conventions, and a mipmapped lookup whose value changes smoothly with its footprint.
 //
 // Texel (x, y) covers [x, x+1) x [y, y+1) in pixel units, row 0 is v = 0 (Blender's bottom
-// row), and u = x / width. Storage is float32 (16 bytes a texel, plus a third for the
-// mipmaps when they are built): the pixels arrive as float32 in scene linear, half floats
-// would cost a conversion on every fetch and lose 3 of 24 bits an 8-bit sRGB texel needs to
-// round-trip, and Cycles itself keeps float images as float.
+// row), and u = x / width. Storage is float32 RGBA: 16 bytes a texel, plus a third for the
+// mipmaps (a 4096^2 image: 268 MB, 358 MB with mipmaps). Float because the lookups must
+// equal Cycles': half floats (11 significant bits) would move float images by up to 5e-4
+// and cost a conversion per fetch. 8-bit sRGB images could be kept as bytes, as Cycles
+// keeps them (4 bytes a texel); that is not done yet.
 #pragma once
 #include <cstddef>
 #include <cstdint>
