@@ -710,22 +710,48 @@ def test_world_background(scene, export):
     background.inputs["Color"].default_value = (0.5, 0.25, 1, 1)
     background.inputs["Strength"].default_value = 2.0
     sd = export()
-    assert sd.world == pytest.approx((1, 0.5, 2)) and sd.warnings == []
+    assert sd.world.color == pytest.approx((1, 0.5, 2)) and sd.warnings == []
+    assert sd.world.texture is None and sd.world.visible_camera
 
 
-def test_world_environment_texture_warns(scene, export):
+def test_world_environment_texture_and_mapping(scene, export):
     add_camera()
     scene.world = world = bpy.data.worlds.new("HDRI")
     tree = world.node_tree
     background = tree.nodes["Background"]
-    background.inputs["Color"].default_value = (0.1, 0.2, 0.3, 1)
+    background.inputs["Strength"].default_value = 3.0
     env = tree.nodes.new('ShaderNodeTexEnvironment')
+    env.image = bpy.data.images.new("map", 8, 4, float_buffer=True)
+    env.projection, env.interpolation = 'MIRROR_BALL', 'Closest'
+    mapping = tree.nodes.new('ShaderNodeMapping')
+    mapping.inputs['Rotation'].default_value = (0, 0, math.pi / 2)
+    mapping.inputs['Scale'].default_value = (2, 2, 2)
+    coords = tree.nodes.new('ShaderNodeTexCoord')
+    tree.links.new(coords.outputs['Generated'], mapping.inputs['Vector'])
+    tree.links.new(mapping.outputs['Vector'], env.inputs['Vector'])
     tree.links.new(env.outputs['Color'], background.inputs['Color'])
+    world.cycles_visibility.camera = False
     sd = export()
-    assert sd.world == pytest.approx((0.1, 0.2, 0.3))
-    assert sd.warnings == [f"world 'HDRI': input 'Color' of node 'Background' is linked to "
-                           f"'{env.name}' (Environment Texture), which is not supported; "
-                           "used the socket's default value"]
+    w = sd.world
+    assert sd.warnings == []
+    assert w.texture is not None and (w.texture.width, w.texture.height) == (8, 4)
+    assert w.strength == (3.0, 3.0, 3.0) and (w.projection, w.interpolation) == ('MIRRORBALL', 'Closest')
+    # POINT mapping: R_z(90 deg) (2 v): +x goes to +2y.
+    np.testing.assert_allclose(w.to_texture @ [1, 0, 0, 1], (0, 2, 0), atol=1e-6)
+    assert not w.visible_camera and w.visible_diffuse
+
+
+def test_world_sky_texture_and_mixed_visibility_warn(scene, export):
+    add_camera()
+    scene.world = world = bpy.data.worlds.new("Sky")
+    tree = world.node_tree
+    sky = tree.nodes.new('ShaderNodeTexSky')
+    tree.links.new(sky.outputs['Color'], tree.nodes["Background"].inputs['Color'])
+    world.cycles_visibility.glossy = False
+    sd = export()
+    assert any("'Sky Texture'" in w and "not supported" in w for w in sd.warnings)
+    assert any("differs between diffuse, glossy and transmission" in w for w in sd.warnings)
+    assert sd.world.visible_glossy
 
 
 def test_no_world_is_black_and_max_bounces(scene, export):
@@ -733,4 +759,4 @@ def test_no_world_is_black_and_max_bounces(scene, export):
     scene.world = None
     scene.cycles.max_bounces = 5
     sd = export()
-    assert sd.world == (0.0, 0.0, 0.0) and sd.max_bounces == 5
+    assert sd.world.color == (0.0, 0.0, 0.0) and sd.world.texture is None and sd.max_bounces == 5
