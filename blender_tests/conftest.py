@@ -32,10 +32,22 @@ class ExportProbe(bpy.types.RenderEngine):
 bpy.utils.register_class(ExportProbe)
 
 
+def follow_tempera(scene):
+    """Cycles settings that Tempera renders as they are (no clamping, no glossy filter, no
+    per-type bounce limit below max_bounces), so that tests see only the warnings they
+    provoke (addon/export/render_settings.py warns for these)."""
+    cycles = scene.cycles
+    cycles.sample_clamp_direct = cycles.sample_clamp_indirect = cycles.blur_glossy = 0.0
+    for name in ("diffuse_bounces", "glossy_bounces", "transmission_bounces",
+                 "transparent_max_bounces"):
+        setattr(cycles, name, cycles.max_bounces)
+
+
 @pytest.fixture
 def scene():
     """An empty scene, reset for every test."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    follow_tempera(bpy.context.scene)
     return bpy.context.scene
 
 

@@ -38,6 +38,7 @@ def prepare(scene, width, height, max_bounces=3):
                  "transparent_max_bounces", "volume_bounces"):
         setattr(cycles, name, max(getattr(cycles, name), max_bounces))
     cycles.use_animated_seed = False
+    cycles.blur_glossy = 0.0        # Filter Glossy biases; Tempera does not filter
 
 
 def cycles_reference(scene, spp, renders=4):

@@ -16,6 +16,7 @@ from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
+from .render_settings import warn_unsupported_settings
 from .warning_log import WarningLog
 from .world import export_world
 
@@ -37,6 +38,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
     materials = MaterialTable()
     geometry = GeometryCollector(materials, log)
     lights = []
+    objects = {}    # name -> object, for the flags render_settings warns about
 
     for inst in depsgraph.object_instances:
         if test_break is not None and test_break():
@@ -44,6 +46,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         if not inst.show_self:
             continue
         ob = inst.object
+        objects[ob.name] = ob
         if ob.type == 'MESH':
             # Copy now: the iterator reuses this memory for the next instance.
             geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst))
@@ -56,6 +59,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         # Curve, surface, text and metaball objects need nothing here: since Blender 3.0 the
         # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
 
+    warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
     arrays = geometry.bake()
     return SceneData(
         positions=arrays['positions'],
