@@ -58,6 +58,7 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
                             uint64_t(l));
     int64_t n_boot = std::max<int64_t>(config_.bootstrap, 10 * int64_t(chains_.size()));
     boot_.resize(size_t(n_boot));
+    boot_image_.assign(size_t(width) * height * 3, 0.0);
     stats_.resize(K_);
     ladder_I_.resize(K_);
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));

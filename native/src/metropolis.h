@@ -79,7 +79,18 @@ class ChainPopulation {
     // -- bootstrap ------------------------------------------------------------------
     int64_t bootstrap_size() const { return int64_t(boot_.size()); }
     uint64_t bootstrap_key(int64_t i) const;
-    void record_bootstrap(int64_t i, const PathValue& v) { boot_[size_t(i)] = v; }
+    void record_bootstrap(int64_t i, const PathValue& v) {
+        boot_[size_t(i)] = v;
+        ++boot_recorded_;
+        // The bootstrap's points are uniform over the image: path-traced samples. Their
+        // sums are the image a render stopped before its first mutation shows.
+        if (v.valid()) {
+            double* p = &boot_image_[3 * size_t(v.pixel)];
+            p[0] += double(v.radiance.x);
+            p[1] += double(v.radiance.y);
+            p[2] += double(v.radiance.z);
+        }
+    }
     // Estimates b from the first `recorded` samples and draws each chain's initial state
     // in proportion to its level's target. False, with message(), when b = 0: the image
     // is black, and there is nothing to run.
@@ -122,6 +133,10 @@ class ChainPopulation {
     double b_sum_sq() const { return b_sq_; }
     double b_stderr() const { return b_stderr_; }
     int64_t bootstrap_used() const { return boot_used_; }
+    // Bootstrap samples recorded so far, and their radiance summed per pixel (H, W, 3):
+    // times pixels / recorded, the path tracer's estimate of the image.
+    uint64_t bootstrap_recorded() const { return boot_recorded_; }
+    const std::vector<double>& bootstrap_image() const { return boot_image_; }
     uint64_t bootstrap_rejected() const { return boot_rejected_; }
     const std::vector<LevelStats>& level_stats() const { return stats_; }
     const ReplicaExchange& exchange() const { return exchange_; }
@@ -168,6 +183,8 @@ class ChainPopulation {
     std::vector<PathValue> boot_;
     int64_t boot_used_ = 0;
     uint64_t boot_rejected_ = 0;
+    uint64_t boot_recorded_ = 0;
+    std::vector<double> boot_image_;
     double b_stderr_ = 0;
     double b_sum_ = 0, b_sq_ = 0;
     uint64_t b_samples_ = 0;

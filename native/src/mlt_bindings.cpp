@@ -102,6 +102,7 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["b"] = p.b();
     d["b_stderr"] = p.b_stderr();
     d["bootstrap_samples"] = p.bootstrap_used();
+    d["bootstrap_recorded"] = p.bootstrap_recorded();
     d["b_samples"] = p.b_samples();
     d["b_sum"] = p.b_sum();
     d["b_sum_sq"] = p.b_sum_sq();
@@ -182,6 +183,14 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def_prop_ro("film_levels", [](PyMlt& t) { return levels_view(t.mlt->population()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("steps_per_level", [](PyMlt& t) { return t.mlt->population().steps_per_level(); })
+        .def_prop_ro("bootstrap_image",
+                     [](PyMlt& t) {
+                         const ChainPopulation& p = t.mlt->population();
+                         size_t shape[3] = {size_t(p.film().height()), size_t(p.film().width()), 3};
+                         return nb::ndarray<nb::numpy, const double>(p.bootstrap_image().data(), 3, shape,
+                                                                     nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
         .def_prop_ro("generation_budget", [](PyMlt& t) { return t.mlt->generation_budget(); })
         .def_prop_ro("in_bootstrap", [](PyMlt& t) { return t.mlt->in_bootstrap(); })
         .def_prop_ro("done", [](PyMlt& t) { return t.mlt->done(); })

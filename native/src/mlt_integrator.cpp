@@ -78,7 +78,8 @@ int MltIntegrator::advance() {
                 return 0;
             }
             if (stopping()) {
-                population_.set_message("the render stopped before the first mutation: the image is black");
+                population_.set_message("the render stopped before the first mutation: the image is the "
+                                        "bootstrap's path-traced estimate");
                 phase_ = Phase::Done;
                 return 0;
             }

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _core
-from .lights import light_power, light_records
+from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 
 LOBE_KINDS = {"diffuse": 0, "glossy": 1, "glass": 2, "metal": 3, "plastic": 4}
@@ -77,8 +77,16 @@ class NativeScene:
         self.data = data
         lobes, materials = pack_materials(data.materials)
         radius = scene_radius(data)
-        records = light_records(data.lights).reshape(-1, 24).astype(np.float32)
-        powers = np.array([light_power(r, radius) for r in records], np.float32)
+        with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+            records = light_records(data.lights, data.warnings).reshape(-1, 24).astype(np.float32)
+            powers = np.array([light_power(r, radius) for r in records], np.float32)
+        for i, light in enumerate(data.lights):
+            if not (np.isfinite(records[i]).all() and np.isfinite(powers[i])):
+                data.warnings.append(f"light '{light.name}' emits nothing: its radiance is beyond "
+                                     "float32's range (a lamp far too small or too strong)")
+                records[i, LR_EMISSION:LR_EMISSION + 3] = 0.0
+                records[i] = np.nan_to_num(records[i], nan=0.0, posinf=0.0, neginf=0.0)
+                powers[i] = 0.0
         cam = data.camera
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
@@ -92,7 +100,10 @@ class NativeScene:
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
-        self.has_light = self.core.num_lights > 0 or any(c > 0 for c in data.world)
+        # Something emits: a lamp with power, an emissive triangle (the core appends those
+        # to the lamps' records) or the world.
+        self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
+                              or any(c > 0 for c in data.world))
 
     @property
     def width(self) -> int:

@@ -328,7 +328,9 @@ class Renderer:
         h, w = self.scene.height, self.scene.width
         frozen = self._frozen(films=True)
         with np.errstate(over="ignore", invalid="ignore"):
-            mean, _ = mlt.combined_image(frozen, w, h)
+            mean, steps = mlt.combined_image(frozen, w, h)
+            if steps <= 0:  # stopped (or still) in the bootstrap: show what it has found
+                mean = bootstrap_image(frozen, w, h)
             image = np.empty((h, w, 4), np.float32)
             image[..., :3] = mean
         image[..., 3] = 1.0
@@ -415,11 +417,24 @@ class FrozenWorker:
         if films:
             self.film_combined = np.array(worker.film_combined)
             self.film_combined_db = np.array(worker.film_combined_db)
+            # Before the first mutation the image is the bootstrap's (see bootstrap_image).
+            self.bootstrap_image = (np.array(worker.bootstrap_image)
+                                    if self.steps_per_level <= 0 else None)
         if levels:
             self.film_levels = np.array(worker.film_levels)
 
     def stats(self) -> dict:
         return self._stats
+
+
+def bootstrap_image(frozen, width: int, height: int) -> np.ndarray:
+    """The path tracer's estimate from every worker's bootstrap samples so far: each is a
+    uniform point of the image, so a pixel's mean is pixels * (its radiance sum) / samples."""
+    n = sum(int(f.stats()["bootstrap_recorded"]) for f in frozen)
+    total = np.zeros((height, width, 3))
+    for f in frozen:
+        total += f.bootstrap_image
+    return total * (width * height / n) if n else total
 
 
 def finite_float32(values: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ Conventions:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -142,10 +142,24 @@ class SceneData:
                                       for v in (*lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
-        for light in self.lights:
+        for m in self.materials:
+            if any(c < 0 for c in m.emission):
+                self.warnings.append(f"material '{m.name}': negative emission is not supported; "
+                                     "used 0 there")
+            for lobe in m.lobes:
+                if lobe.kind in ("glass", "plastic") and not lobe.ior > 0:
+                    self.warnings.append(f"material '{m.name}': IOR {lobe.ior:g} is not physical; "
+                                         "used 1.0 (an interface that does not bend light)")
+        self.lights = list(self.lights)  # negative lamps are replaced below, not the caller's
+        for i, light in enumerate(self.lights):
             if not (np.isfinite(light.to_world).all() and np.isfinite(light.energy)
                     and np.isfinite(light.color).all()):
                 raise SceneError(f"light '{light.name}' has a value that is NaN or infinite")
+            if light.energy < 0 or any(c < 0 for c in light.color):
+                # Cycles subtracts such light; paths carrying negative radiance are rejected here.
+                self.warnings.append(f"light '{light.name}': negative power ({light.energy:g} W, "
+                                     "or a negative colour) is not supported; it emits nothing")
+                self.lights[i] = replace(light, energy=0.0)
         if not np.isfinite(self.world).all():
             raise SceneError("the world colour or strength is NaN or infinite")
 

@@ -220,7 +220,10 @@ def test_time_budget_stops_every_worker(plane):
     snap = r.run()
     s = r.stats()
     assert np.isfinite(snap.image).all() and snap.image[..., :3].mean() > 0
-    assert s["mutations"] > 0 and 0.25 < s["elapsed"] < 5.0
+    assert 0.25 < s["elapsed"] < 5.0
+    # On a loaded machine the budget can end inside the bootstrap: the image is then the
+    # bootstrap's own estimate (not black), and the message says so.
+    assert s["mutations"] > 0 or "bootstrap's path-traced estimate" in s["message"]
 
 
 def test_path_tracer_still_has_one_generation(plane):
