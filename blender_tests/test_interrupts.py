@@ -1,6 +1,7 @@
 """Stopping at every moment: Ctrl-C through render.py's start-up and render, and Esc during
 the engine's export. Each runs in a subprocess, so that a crash is a failed test, not a
 lost test session."""
+import os
 import signal
 import subprocess
 import sys
@@ -17,27 +18,37 @@ ROOT = Path(__file__).resolve().parents[1]
 CORNELL = ROOT / "scenes" / "cornell_area.blend"
 
 
-def interrupt_after(delay, *args):
+def cpu_seconds(pid):
+    """User + system CPU time of a process: a clock that a loaded machine does not skew."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def interrupt_after(cpu, *args):
+    """render.py, interrupted once it has used `cpu` seconds of CPU time."""
     p = subprocess.Popen([sys.executable, str(ROOT / "render.py"), str(CORNELL), *map(str, args)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(delay)
+    while p.poll() is None and cpu_seconds(p.pid) < cpu:
+        time.sleep(0.002)
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
-    return p.returncode, out, err
+    interrupted = time.perf_counter()
+    out, err = p.communicate(timeout=300)
+    return p.returncode, out, err, time.perf_counter() - interrupted
 
 
-# From the imports (~0.1 s) through bpy's import and the .blend's load (~0.3-0.7 s) into the
-# render. Before the fix, 0.2-0.6 s ended in SIGSEGV and ~0.6-0.9 s was swallowed by a bpy
-# handler (the render then ran its whole budget).
-@pytest.mark.parametrize("delay", [0.25, 0.45, 0.65, 0.9, 1.6])
-def test_ctrl_c_at_any_moment_of_render_py_stops_cleanly(delay, tmp_path):
+# In CPU seconds (wall time depends on the machine's load): Python's start-up takes ~0.01,
+# render.py's imports ~0.2, `import bpy` ~0.8 and the .blend's load ~0.1 more, then the
+# render. Before the fix, an interrupt inside the bpy import ended in SIGSEGV and one in the
+# load was swallowed by a bpy handler (the render then ran its whole budget).
+@pytest.mark.parametrize("cpu", [0.05, 0.3, 0.6, 0.85, 1.0, 2.0])
+def test_ctrl_c_at_any_moment_of_render_py_stops_cleanly(cpu, tmp_path):
     exr = tmp_path / "partial.exr"
-    started = time.perf_counter()
-    status, out, err = interrupt_after(delay, "--time", 20, "--quiet", "--output", exr)
-    assert time.perf_counter() - started < 15, "the interrupt was swallowed"
+    status, out, err, after = interrupt_after(cpu, "--time", 30, "--quiet", "--output", exr)
+    assert after < 25, "the interrupt was swallowed"
     assert status == 130, (status, err[-2000:])
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-2000:]
     assert "interrupted" in err.strip().splitlines()[-1]
+    assert exr.exists() or cpu < 2.0, "2 CPU seconds in, the render has begun"
     if exr.exists():  # the render had begun: the partial image, finite and not black
         pixels = read_exr(str(exr))[0]
         assert np.isfinite(pixels).all() and pixels[..., :3].mean() > 0.05
