@@ -110,8 +110,7 @@ def write_exr(path: str, rgba: np.ndarray, metadata=None, extra=None) -> None:
     channels = [np.asarray(rgba, np.float32)]
     names = ["R", "G", "B", "A"]
     for name, arr in (extra or {}).items():
-        # Finite like the RGBA: a variance above float32's range is stored as its largest value.
-        arr = np.nan_to_num(np.asarray(arr, np.float32), nan=0.0, posinf=np.finfo(np.float32).max)
+        arr = finite_float32(arr)  # finite like the RGBA
         arr = arr[..., None] if arr.ndim == 2 else arr
         channels.append(arr)
         names += [f"{name}.{c}" for c in "RGBA"[:arr.shape[2]]]
@@ -134,6 +133,13 @@ def read_exr(path: str):
         return np.asarray(pixels, np.float32), list(spec.channelnames), meta
     finally:
         inp.close()
+
+
+def finite_float32(values) -> np.ndarray:
+    """float32 with what float32 cannot hold clamped to its largest value and NaN as 0: a
+    variance above float32's range (radiance past ~1.8e19) is stored as FLT_MAX, not Inf."""
+    big = float(np.finfo(np.float32).max)
+    return np.nan_to_num(np.clip(np.asarray(values, np.float64), -big, big), nan=0.0).astype(np.float32)
 
 
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import _core
 from . import mlt
+from .image_io import finite_float32
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
@@ -435,12 +436,6 @@ def bootstrap_image(frozen, width: int, height: int) -> np.ndarray:
     for f in frozen:
         total += f.bootstrap_image
     return total * (width * height / n) if n else total
-
-
-def finite_float32(values: np.ndarray) -> np.ndarray:
-    """float32, with what float32 cannot hold clamped to its largest value, NaN as 0."""
-    big = float(np.finfo(np.float32).max)
-    return np.nan_to_num(np.clip(values, -big, big), nan=0.0).astype(np.float32)
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:
