@@ -89,6 +89,7 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     bool needs_b = !(K_ == 1 && independent_[0]);
     n_boot_ = needs_b ? std::max<int64_t>(config_.bootstrap, 10 * int64_t(chains_.size())) : 0;
     boot_.reset(10 * int64_t(chains_.size()));
+    boot_image_.assign(size_t(width) * height * 3, 0.0);
     stats_.resize(K_);
     ladder_I_.resize(K_);
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));
@@ -118,6 +119,23 @@ void ChainPopulation::set_levels(double b) {
     }
     mixture_.set(b, eps, n);
     exchange_.set_eps(eps);
+}
+
+// The bootstrap's points are uniform over the film's sample area: path-traced samples, whose
+// per-pixel sums (a box filter when the film splats: positions in its margin fall outside)
+// are the image a render stopped before its first mutation shows.
+void ChainPopulation::add_to_bootstrap_image(const PathValue& v) {
+    if (!v.valid()) return;
+    int pixel = v.at.pixel;
+    if (film_.splats()) {
+        int x = int(std::floor(v.at.film_x)), y = int(std::floor(v.at.film_y));
+        if (x < 0 || y < 0 || x >= film_.width() || y >= film_.height()) return;
+        pixel = y * film_.width() + x;
+    }
+    double* p = &boot_image_[3 * size_t(pixel)];
+    p[0] += double(v.radiance.x);
+    p[1] += double(v.radiance.y);
+    p[2] += double(v.radiance.z);
 }
 
 bool ChainPopulation::finish_bootstrap() {

@@ -97,7 +97,11 @@ class ChainPopulation {
     // -- bootstrap ------------------------------------------------------------------
     int64_t bootstrap_size() const { return n_boot_; }
     uint64_t bootstrap_key(int64_t i) const;
-    void record_bootstrap(int64_t i, const PathValue& v) { boot_.offer(i, bootstrap_key(i), v); }
+    void record_bootstrap(int64_t i, const PathValue& v) {
+        boot_.offer(i, bootstrap_key(i), v);
+        ++boot_recorded_;
+        add_to_bootstrap_image(v);
+    }
     // Estimates b from every recorded sample and draws each chain's initial state in
     // proportion to its level's target. False, with message(), when b = 0: the image is
     // black, and there is nothing to run. A ladder whose only level is independent needs
@@ -177,6 +181,10 @@ class ChainPopulation {
     // Chains that went from level 0 to the hottest level and back, since the estimates began.
     uint64_t round_trips() const { return round_trips_; }
     int64_t bootstrap_used() const { return boot_used_; }
+    // Bootstrap samples recorded so far, and their radiance summed per pixel (H, W, 3):
+    // times the film's sample area / recorded, the path tracer's estimate of the image.
+    uint64_t bootstrap_recorded() const { return boot_recorded_; }
+    const std::vector<double>& bootstrap_image() const { return boot_image_; }
     uint64_t bootstrap_rejected() const { return boot_rejected_; }
     const std::vector<LevelStats>& level_stats() const { return stats_; }
     const ReplicaExchange& exchange() const { return exchange_; }
@@ -229,6 +237,9 @@ class ChainPopulation {
     uint64_t b_batch_n_[kBBatches] = {};
     int64_t boot_used_ = 0;
     uint64_t boot_rejected_ = 0;
+    uint64_t boot_recorded_ = 0;
+    void add_to_bootstrap_image(const PathValue& v);
+    std::vector<double> boot_image_;
     double b_stderr_ = 0;
     double b_sum_ = 0, b_sq_ = 0, b_cube_ = 0;
     uint64_t b_samples_ = 0;

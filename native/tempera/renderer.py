@@ -16,6 +16,7 @@ import numpy as np
 from . import _core
 from . import mlt
 from .film import film_mean, film_variance, pixel_correlation
+from .image_io import finite_float32
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
@@ -350,7 +351,9 @@ class Renderer:
         h, w = self.scene.height, self.scene.width
         frozen = self._frozen(films=True)
         with np.errstate(over="ignore", invalid="ignore"):
-            mean, _ = mlt.combined_image(frozen, w, h)
+            mean, steps = mlt.combined_image(frozen, w, h)
+            if steps <= 0:  # stopped (or still) in the bootstrap: show what it has found
+                mean = bootstrap_image(frozen, w, h)
             image = np.empty((h, w, 4), np.float32)
             image[..., :3] = mean
         image[..., 3] = 1.0
@@ -441,6 +444,9 @@ class FrozenWorker:
         if films:
             self.film_combined = np.array(worker.film_combined)
             self.film_combined_db = np.array(worker.film_combined_db)
+            # Before the first mutation the image is the bootstrap's (see bootstrap_image).
+            self.bootstrap_image = (np.array(worker.bootstrap_image)
+                                    if self.steps_per_level <= 0 else None)
         if levels:
             self.film_levels = np.array(worker.film_levels)
 
@@ -448,10 +454,15 @@ class FrozenWorker:
         return self._stats
 
 
-def finite_float32(values: np.ndarray) -> np.ndarray:
-    """float32, with what float32 cannot hold clamped to its largest value, NaN as 0."""
-    big = float(np.finfo(np.float32).max)
-    return np.nan_to_num(np.clip(values, -big, big), nan=0.0).astype(np.float32)
+def bootstrap_image(frozen, width: int, height: int) -> np.ndarray:
+    """The path tracer's estimate from every worker's bootstrap samples so far: each is a
+    uniform point of the film's sample area (the image, and the splatting film's margin), so
+    a pixel's mean is that area * (its radiance sum) / samples."""
+    n = sum(int(f.stats()["bootstrap_recorded"]) for f in frozen)
+    total = np.zeros((height, width, 3))
+    for f in frozen:
+        total += f.bootstrap_image
+    return total * (frozen[0].film_area / n) if n else total
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:
