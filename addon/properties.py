@@ -100,10 +100,11 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "tracer's strengths (even noise, no bright spots); less leaves more "
                     "paths to the Metropolis levels for hard light")
     adapt_rounds: IntProperty(
-        name="Ladder Pilot Rounds", default=4, min=0, max=20, soft_max=6,
+        name="Ladder Pilot Rounds", default=0, min=0, max=20, soft_max=6,
         description="REMLT: rounds of a short pilot (about 5% of the samples, discarded) "
-                    "that moves the levels so that every pair swaps equally often. 0 keeps "
-                    "the Relaxation Ratio's ladder")
+                    "that moves the levels so that every pair swaps equally often, then lets "
+                    "the chains settle for 64 generations. 0 keeps the Relaxation Ratio's "
+                    "ladder")
     target_acceptance: FloatProperty(
         name="Target Acceptance", default=0.0, min=0.0, max=0.95, subtype='FACTOR',
         description="REMLT, with pilot rounds: each level's mutation size moves toward this "

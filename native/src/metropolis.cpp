@@ -355,6 +355,19 @@ double ChainPopulation::adapt_ladder() {
 }
 
 void ChainPopulation::end_pilot_round() {
+    // The last round adapts nothing: it lets the chains settle on the frozen ladder before
+    // the image begins. Chains whose target just changed hold states of the old one (at
+    // sharper levels, too many dim ones), and splatting at once biased the levels low:
+    // -5% after 42 steps on the gappy toy, -7% on indirect_door at 32 spp.
+    if (pilot_rounds_left_ == 1) {
+        pilot_rounds_left_ = 0;
+        pilot_generations_ = total_steps_ / ladders_;
+        barrier_from_burn_in();
+        clear_estimates();
+        std::fill(round_accept_.begin(), round_accept_.end(), 0.0);
+        std::fill(round_proposals_.begin(), round_proposals_.end(), 0.0);
+        return;
+    }
     if (K_ > 1 && config_.exchange_interval > 0) adapt_ladder();
     if (config_.target_acceptance > 0.0) {
         // Each finite level's step scale moves by exp(2 (acceptance - target)) per round, from
@@ -370,16 +383,25 @@ void ChainPopulation::end_pilot_round() {
             round_proposals_[k] = double(st.proposals);
         }
     }
-    if (--pilot_rounds_left_ > 0) {
-        pilot_length_ *= 2;
-        pilot_end_ += pilot_length_;
-        return;
+    --pilot_rounds_left_;
+    pilot_length_ *= 2;
+    // The settling round lasts at least kSettleSteps: the chains of a level whose eps moved
+    // relax over tens of steps, the ladder as a whole (measured on the gappy toy, levels
+    // 1-3 after 42 more steps: -5% with 8 settling steps, -1.5% with 32, none with 64).
+    if (pilot_rounds_left_ == 1) pilot_length_ = std::max<int64_t>(pilot_length_, kSettleSteps);
+    pilot_end_ += pilot_length_;
+}
+
+void ChainPopulation::barrier_from_burn_in() {
+    // Lambda as the frozen ladder measured it in the settling round.
+    const std::vector<uint64_t>& attempts = exchange_.attempts();
+    const std::vector<double>& prob = exchange_.accept_probability_sums();
+    double barrier = 0;
+    for (size_t i = 0; i < attempts.size(); ++i) {
+        if (attempts[i] == 0) return;
+        barrier += 1.0 - prob[i] / double(attempts[i]);
     }
-    // The pilot's splats came from other levels: discard them; the chains stay where they are.
-    pilot_generations_ = total_steps_ / ladders_;
-    clear_estimates();
-    std::fill(round_accept_.begin(), round_accept_.end(), 0.0);
-    std::fill(round_proposals_.begin(), round_proposals_.end(), 0.0);
+    barrier_ = barrier;
 }
 
 uint64_t ChainPopulation::tempered_restarts() const {

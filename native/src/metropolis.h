@@ -52,8 +52,9 @@ struct MltConfig {
     bool level_images = false;         // keep each level's own estimate as well
     int chains = 4096;                 // all levels; rounded down to whole ladders (>= 1)
     // The pilot: rounds of pilot_round, 2 pilot_round, 4 pilot_round ... generations; after
-    // each, the levels move to equal swap rejection (ladder_schedule.h). Its splats are
-    // then discarded (its uniform samples of I still refine b). 0 rounds: no pilot.
+    // each but the last, the levels move to equal swap rejection (ladder_schedule.h); the
+    // last lets the chains settle on the frozen ladder. Its splats are then discarded (its
+    // uniform samples of I still refine b). 0 rounds: no pilot; 1 round: burn-in only.
     int adapt_rounds = 0;
     int pilot_round = 8;
     // With a pilot: each level's small-step scale moves toward this acceptance rate after
@@ -238,6 +239,8 @@ class ChainPopulation {
     std::vector<int64_t> ladder_steps_;
     int64_t total_steps_ = 0;          // over all ladders, since the pilot
     void end_pilot_round();
+    void barrier_from_burn_in();
+    static constexpr int64_t kSettleSteps = 64;
     uint64_t round_trips_ = 0;
     uint64_t extra_samples_ = 0;
     std::vector<double> level_share_;  // 1 / n_k: a level's own image is normalised per step

@@ -17,8 +17,11 @@ bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
   level is the independent one (independent_level): eps = b*(0, 1, 4, inf). At 5 s it beat
   the all-Metropolis ladder b*(0, 1, 4, 16) on cornell_area, caustic, indirect_door and
   glossy_interreflection (not on veach-mis).
-- a pilot of 4 rounds (adapt_rounds) places the two middle levels at equal swap rejection;
-  step sizes are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
+- no pilot (adapt_rounds = 0). A 4-round pilot that placed the middle levels at equal swap
+  rejection won on 4 of 5 scenes at 5 s, but it was measured with an 8-generation settling
+  round that left the levels biased low (-7% on indirect_door at 32 spp); the settling round
+  is now 64 generations, and the pilot stays opt-in until it is measured again. Step sizes
+  are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
   the independent level takes one path per ladder step (independent_share = 0: shares of
   0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
 - exchange every generation (it traces no rays), alternating even and odd pairs.
@@ -38,8 +41,8 @@ MAX_CHAINS = _core.MAX_CHAINS
 MAX_ADAPT_ROUNDS = 20
 # The pilot that places the levels (adapt_rounds > 0): rounds of doubling length whose
 # total is about PILOT_SHARE of a sample budget (PILOT_ROUND_FOR_TIME generations in the
-# first round with a time budget: 1 + 2 + 4 + 8 generations for 4 rounds, about 60000 paths
-# per worker at 4096 chains, a tenth of a second). Its splats are discarded.
+# first round with a time budget: 1 + 2 + 4 generations and 64 to settle for 4 rounds,
+# about 290000 paths per worker at 4096 chains). Its splats are discarded.
 PILOT_SHARE = 0.05
 PILOT_ROUND_FOR_TIME = 1
 COMBINE = ("mis", "level0")
@@ -150,14 +153,31 @@ def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
         raise SceneError(str(e)) from None
 
 
+SETTLE_GENERATIONS = 64  # the pilot's last round lasts at least this long (metropolis.h)
+
+
+def pilot_generations(rounds: int, first: int) -> int:
+    """The pilot's length: rounds of first, 2 first, ..., the last at least SETTLE_GENERATIONS."""
+    if rounds <= 0:
+        return 0
+    return first * (2 ** (rounds - 1) - 1) + max(first * 2 ** (rounds - 1), SETTLE_GENERATIONS)
+
+
 def pilot_round(settings, proposals: int, num_workers: int) -> int:
-    """Generations in the pilot's first round; the rounds double, so R rounds take
-    (2^R - 1) first rounds."""
+    """Generations in the pilot's first round, so that the pilot takes about PILOT_SHARE of
+    a sample budget. A pilot longer than a quarter of the budget is refused: its splats are
+    discarded, and too short a rest would leave the image to the settling chains."""
     rounds = settings.adapt_rounds
     if rounds <= 0 or not proposals:
         return PILOT_ROUND_FOR_TIME
     generations = proposals / num_workers / settings.chains
-    return max(1, int(PILOT_SHARE * generations / (2 ** rounds - 1)))
+    first = max(1, int(PILOT_SHARE * generations / (2 ** rounds - 1)))
+    if pilot_generations(rounds, first) > generations / 4:
+        raise SceneError(
+            f"the ladder pilot ({pilot_generations(rounds, first)} generations) would take more "
+            f"than a quarter of this budget ({int(generations)} generations per worker): raise "
+            f"spp, lower chains or set adapt_rounds to 0")
+    return first
 
 
 def extra_independent(settings, levels: int) -> int:

@@ -47,7 +47,7 @@ class RenderSettings:
     level_images: bool = False      # keep per-level images (Renderer.level_images())
     independent_level: bool = True  # remlt: the hottest level is eps = inf (mlt.py)
     independent_share: float = 0.0  # remlt: its share of the paths; 0: one per ladder step
-    adapt_rounds: int = 4           # remlt: pilot rounds that place the levels (mlt.py)
+    adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
     target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
     def validate(self) -> None:

@@ -220,7 +220,8 @@ def test_an_independent_share_renders_the_path_tracers_image(plane, plane_refere
 def test_the_new_settings_at_their_extremes_are_finite_and_unbiased(settings, plane, plane_reference):
     runs = []
     for seed in range(6):
-        img, s, _ = render(plane, algorithm="remlt", seed=seed, spp=128, **settings)
+        spp = 512 if settings.get("adapt_rounds") else 128  # room for the pilot
+        img, s, _ = render(plane, algorithm="remlt", seed=seed, spp=spp, **settings)
         assert np.isfinite(img).all() and (img >= 0).all()
         assert all(0.0 <= a <= 1.0 for a in s["acceptance"] + s["swap_acceptance"])
         assert math.isfinite(s["b"]) and s["b_interval95"][0] <= s["b"] <= s["b_interval95"][1]
@@ -230,7 +231,7 @@ def test_the_new_settings_at_their_extremes_are_finite_and_unbiased(settings, pl
 
 @pytest.mark.parametrize("settings", [dict(levels=1, independent_level=True),
                                       dict(levels=4, independent_level=True, independent_share=0.5,
-                                           adapt_rounds=3)], ids=["alone", "share-adapt"])
+                                           adapt_rounds=3, spp=2048)], ids=["alone", "share-adapt"])
 def test_a_black_scene_stays_black_and_finite(settings):
     img, s, r = render(S.black(), algorithm="remlt", **settings)
     assert (img == 0).all() and np.isfinite(img).all()

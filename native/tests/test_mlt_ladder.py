@@ -101,8 +101,8 @@ def test_the_adapted_ladder_is_unbiased():
         toy = _core.ToyMetropolis(grid, seed=seed, eps=start, chains=64 * 5, s2=0.1,
                                   adapt_rounds=3, pilot_round=8, level_images=True)
         assert toy.bootstrap()
-        toy.run(8 * 7 + 300)
-        assert toy.steps_per_level == 300 * 64  # the pilot's 56 steps were discarded
+        toy.run(8 + 16 + 64 + 300)
+        assert toy.steps_per_level == 300 * 64  # the pilot's 88 steps (64 settling) were discarded
         totals.append(column_integrals(toy).sum())
         per_level.append((np.asarray(toy.film_levels)[:, 0, :, 0] / toy.steps_per_level).sum(axis=1))
     mean, err = mean_and_error(totals)
@@ -122,14 +122,14 @@ def test_the_renderer_adapts_within_its_budget(tmp_path):
     from tempera.renderer import Renderer, RenderSettings
     data = S.lit_plane(size=16)
     r = Renderer(data, RenderSettings(algorithm="remlt", levels=5, eps=(1.0, 4.0, 16.0, INF),
-                                      adapt_rounds=3, spp=256, threads=2, chains=320, seed=1))
+                                      adapt_rounds=3, spp=1024, threads=2, chains=320, seed=1))
     snap = r.run()
     s = r.stats()
     assert np.isfinite(snap.image).all()
     assert s["eps_over_b"][1:4] != pytest.approx([1.0, 4.0, 16.0])  # the levels moved
     assert s["eps_over_b"][-1] == INF
     # The pilot's generations count against the sample budget: spp stays what was asked.
-    assert s["spp"] == pytest.approx(256, rel=0.05)
+    assert s["spp"] == pytest.approx(1024, rel=0.05)
     rej = 1 - np.array([p / a for p, a in zip(
         [sum(w.stats()["swap_accept_probability_sums"][k] for w in r.workers) for k in range(4)],
         s["swap_attempts"])])
@@ -165,3 +165,12 @@ def test_step_sizes_move_toward_the_target_acceptance_and_stay_unbiased():
     assert all(sc > 1.0 for sc in s["step_scale"][:3]) and s["step_scale"][3] == 1.0
     mean, err = mean_and_error(totals)
     assert abs(mean - truth) < 5 * err, (mean, err, truth)
+
+
+def test_a_pilot_that_would_eat_the_budget_is_refused():
+    import mlt_scenes as S
+    from tempera.renderer import Renderer, RenderSettings
+    from tempera.scene_data import SceneError
+    with pytest.raises(SceneError, match="pilot"):
+        Renderer(S.lit_plane(size=16), RenderSettings(algorithm="remlt", adapt_rounds=4, spp=64,
+                                                      threads=1, chains=256))
