@@ -174,3 +174,26 @@ def test_a_pilot_that_would_eat_the_budget_is_refused():
     with pytest.raises(SceneError, match="pilot"):
         Renderer(S.lit_plane(size=16), RenderSettings(algorithm="remlt", adapt_rounds=4, spp=64,
                                                       threads=1, chains=256))
+
+
+def test_the_pilot_settles_before_the_image_begins():
+    # A short pilot moves the middle levels a lot; splatting right after the last move
+    # biased levels 1-3 low (-5% with 8 settling steps, measured at 10 standard errors
+    # here). With the settling round (64 steps) every level is unbiased at 42 steps.
+    from test_mlt_toy import gappy_grid
+    grid = gappy_grid()
+    truth = grid.mean()
+    runs = []
+    for seed in range(40):
+        toy = _core.ToyMetropolis(grid, seed=seed, chains=256 * 4, s2=1 / 64, extra_dims=2,
+                                  eps=np.array([0.0, 1.0, 4.0, 16.0]), adapt_rounds=4,
+                                  pilot_round=1, level_images=True)
+        assert toy.bootstrap()
+        toy.run(1 + 2 + 4 + 64 + 42)
+        assert toy.steps_per_level == 42 * 256
+        runs.append((np.asarray(toy.film_levels)[:, 0, :, 0] / toy.steps_per_level).sum(axis=1))
+    eps = np.array(toy.stats()["eps"]) / toy.stats()["b"]
+    assert eps[1] < 0.6 and eps[2] < 2.5  # the pilot did move the levels
+    for k, values in enumerate(np.array(runs).T):
+        mean, err = mean_and_error(values)
+        assert abs(mean - truth) < 4 * err, (k, mean / truth, err / truth)
