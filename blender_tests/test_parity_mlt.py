@@ -14,9 +14,15 @@ from addon.export.render_depsgraph import export_for_render
 from tempera.renderer import Renderer, RenderSettings
 from test_parity_cycles import REFERENCES, SCENES, load_reference
 
-SEEDS = (1, 2, 3, 4)
+SEEDS = tuple(range(1, 9))
 SPP = 32
-K_SIGMA = 4.5
+# (mean - reference) / se, with se from the seeds' own spread, is Student's t with
+# len(SEEDS) - 1 degrees of freedom, not a normal: with 4 seeds a 4.5 se tolerance failed
+# 2% of unbiased channels (t3's tails), about one false failure per run of this file. With 8
+# seeds, 6.48 is t7's two-sided 1e-3 / 3 point (three channels per case): the same
+# tolerance in absolute terms (6.48 / sqrt(2) = 4.6 times the 4-seed se), far fewer false
+# failures.
+K_SIGMA = 6.48
 
 
 def export(name):
