@@ -8,6 +8,7 @@ import pytest
 import addon.export.geometry as geometry
 from addon.export import ExportCancelled, export_scene
 from tempera import SceneError
+from tempera.shading import Reg
 
 # A cube of side 2 centred on the origin, faces wound outwards.
 CUBE_VERTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
@@ -418,61 +419,72 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
     assert m.emission == (0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize("socket, v, text", [
-    ("Coat Weight", 0.5, "input 'Coat Weight' = 0.5 is not supported"),
-    ("Sheen Weight", 0.2, "input 'Sheen Weight' = 0.2 is not supported"),
-    ("Subsurface Weight", 1.0, "input 'Subsurface Weight' = 1 is not supported"),
-    ("Alpha", 0.5, "input 'Alpha' = 0.5 is not supported"),
-])
-def test_principled_ignored_inputs_warn(scene, export, socket, v, text):
-    mat = principled("Fancy", Roughness=0.0)
-    mat.node_tree.nodes["Principled BSDF"].inputs[socket].default_value = v
-    _, warnings = export_material(export, mat)
-    assert warnings == [f"material 'Fancy': Principled BSDF 'Principled BSDF' {text}; ignored"]
-
-
-def test_linked_input_warns_and_uses_the_default(scene, export):
-    mat = principled("Textured", Base_Color=(0.2, 0.4, 0.6, 1), Roughness=0.0)
-    tree = mat.node_tree
-    tex = tree.nodes.new('ShaderNodeTexImage')
-    tree.links.new(tex.outputs['Color'], tree.nodes["Principled BSDF"].inputs['Base Color'])
-    normal_map = tree.nodes.new('ShaderNodeNormalMap')
-    tree.links.new(normal_map.outputs['Normal'], tree.nodes["Principled BSDF"].inputs['Normal'])
+def test_principled_layers_are_lobes_top_to_bottom(scene, export):
+    mat = principled("Layered", Roughness=0.25, Coat_Weight=0.5, Coat_Roughness=0.1,
+                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2,
+                     Sheen_Roughness=0.4, Sheen_Tint=(0.5, 0.6, 0.7, 1))
     m, warnings = export_material(export, mat)
-    assert m.lobes[0].color == pytest.approx((0.2, 0.4, 0.6))
-    assert warnings == [
-        "material 'Textured': input 'Base Color' of node 'Principled BSDF' is linked to "
-        "'Image Texture' (Image Texture), which is not supported; used the socket's default value",
-        "material 'Textured': input 'Normal' of node 'Principled BSDF' is linked to "
-        "'Normal Map' (Normal Map), which is not supported; used the socket's default value",
-    ]
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['coat', 'sheen', 'plastic']
+    coat, sheen, plastic = m.lobes
+    assert (coat.weight, coat.roughness, coat.ior) == pytest.approx((0.5, 0.1, 1.6))
+    assert coat.color == pytest.approx((0.9, 0.8, 0.7))
+    assert (sheen.weight, sheen.roughness) == pytest.approx((0.2, 0.4))
+    assert plastic.multiscatter          # the default distribution is Multiscatter GGX
+
+
+def test_principled_alpha_adds_a_transparent_lobe(scene, export):
+    mat = principled("Cutout", Roughness=0.0, Alpha=0.25, Emission_Color=(1, 1, 1, 1),
+                     Emission_Strength=2.0)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('plastic', 0.25), ('transparent', 0.75)]
+    assert m.emission == pytest.approx((0.5, 0.5, 0.5))
+
+
+def test_principled_subsurface_warns_it_is_approximated(scene, export):
+    mat = principled("Skin", Roughness=0.0, Subsurface_Weight=1.0)
+    _, warnings = export_material(export, mat)
+    assert warnings == ["material 'Skin': Principled BSDF 'Principled BSDF' input 'Subsurface "
+                        "Weight' = 1 is not supported; approximated by the diffuse base (no light "
+                        "travels under the surface)"]
+
+
+def test_unsupported_value_node_warns_and_is_zero(scene, export):
+    mat = principled("Odd input", Base_Color=(0.2, 0.4, 0.6, 1), Roughness=0.0)
+    tree = mat.node_tree
+    odd = tree.nodes.new('ShaderNodeWireframe')
+    tree.links.new(odd.outputs['Fac'], tree.nodes["Principled BSDF"].inputs['Metallic'])
+    m, warnings = export_material(export, mat)
+    assert [lobe.kind for lobe in m.lobes] == ['plastic']      # metallic 0
+    assert warnings == [f"material 'Odd input': node '{odd.name}' of type ShaderNodeWireframe "
+                        "is not supported; its outputs are used as 0"]
 
 
 def test_unknown_shader_node_is_grey_diffuse(scene, export):
-    mat, node = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    mat, node = shader_material("Odd", 'ShaderNodeBsdfToon')
     m, warnings = export_material(export, mat)
     assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', (0.8, 0.8, 0.8))]
-    assert warnings == [f"material 'Odd': node '{node.name}' of type ShaderNodeBsdfTranslucent "
+    assert warnings == [f"material 'Odd': node '{node.name}' of type ShaderNodeBsdfToon "
                         "is not supported; rendered as grey diffuse"]
 
 
-def test_diffuse_roughness_warns(scene, export):
+def test_diffuse_roughness_is_oren_nayar(scene, export):
     mat, node = shader_material("Rough", 'ShaderNodeBsdfDiffuse', Color=(0.1, 0.2, 0.3, 1),
                                 Roughness=0.5)
     m, warnings = export_material(export, mat)
-    assert [(lobe.kind, lobe.color) for lobe in m.lobes] == [('diffuse', pytest.approx((0.1, 0.2, 0.3)))]
-    assert warnings == [f"material 'Rough': Diffuse BSDF '{node.name}' has roughness 0.5 "
-                        "(Oren-Nayar); rendered as Lambert"]
+    assert [(lobe.kind, lobe.color, lobe.roughness) for lobe in m.lobes] == [
+        ('diffuse', pytest.approx((0.1, 0.2, 0.3)), 0.5)]
+    assert warnings == []
 
 
-def test_glossy_multiscatter_is_rendered_as_ggx(scene, export):
+def test_glossy_multiscatter_is_a_lobe_flag(scene, export):
     mat, node = shader_material("Shiny", 'ShaderNodeBsdfGlossy', Roughness=0.25)
     node.distribution = 'MULTI_GGX'
     m, warnings = export_material(export, mat)
     (lobe,) = m.lobes
-    assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25)
-    assert warnings == [f"material 'Shiny': node '{node.name}' uses the MULTI_GGX distribution; "
-                        "rendered as GGX"]
+    assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25) and lobe.multiscatter
+    assert warnings == []
 
 
 def test_glossy_ggx_and_glass(scene, export):
@@ -510,17 +522,17 @@ def test_mix_and_add_shaders(scene, export):
     assert m.emission == pytest.approx((2, 1, 0.5))
 
 
-def test_mix_with_linked_fac_uses_the_default(scene, export):
-    mat, mix = shader_material("Noisy", 'ShaderNodeMixShader', Fac=0.5)
+def test_mix_with_a_varying_fac_weights_lobes_per_hit(scene, export):
+    mat, mix = shader_material("Facing", 'ShaderNodeMixShader', Fac=0.5)
     tree = mat.node_tree
-    noise = tree.nodes.new('ShaderNodeTexNoise')
-    tree.links.new(noise.outputs[0], mix.inputs['Fac'])
+    weight = tree.nodes.new('ShaderNodeLayerWeight')
+    tree.links.new(weight.outputs['Facing'], mix.inputs['Fac'])
     tree.links.new(tree.nodes.new('ShaderNodeBsdfDiffuse').outputs[0], mix.inputs[1])
+    tree.links.new(tree.nodes.new('ShaderNodeBsdfGlossy').outputs[0], mix.inputs[2])
     m, warnings = export_material(export, mat)
-    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('diffuse', 0.5)]   # side 2 is empty
-    assert warnings == [f"material 'Noisy': input 'Factor' of node '{mix.name}' is linked to "
-                        f"'{noise.name}' (Noise Texture), which is not supported; "
-                        "used the socket's default value"]
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['diffuse', 'glossy']
+    assert all(isinstance(lobe.weight, Reg) and lobe.weight.varying for lobe in m.lobes)
 
 
 def test_emission_material(scene, export):
@@ -531,7 +543,7 @@ def test_emission_material(scene, export):
 
 def test_warnings_are_per_material_not_per_use(scene, export):
     add_camera()
-    mat, _ = shader_material("Odd", 'ShaderNodeBsdfTranslucent')
+    mat, _ = shader_material("Odd", 'ShaderNodeBsdfToon')
     for i in range(3):
         add_mesh(f"Use{i}", materials=[mat])
     sd = export()

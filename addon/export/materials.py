@@ -1,8 +1,7 @@
 """Blender materials → tempera.Material, numbered in order of first use by a triangle."""
 from tempera import Lobe, Material
 
-from . import nodes
-from .shaders import GREY, ShaderEvaluator
+from .shading import GREY, translate_material
 
 DEFAULT_NAME = "Tempera default"
 
@@ -10,20 +9,6 @@ DEFAULT_NAME = "Tempera default"
 def default_material() -> Material:
     """What a triangle without a material renders with, as in Cycles: grey diffuse."""
     return Material(DEFAULT_NAME, [Lobe('diffuse', color=GREY)])
-
-
-def translate_material(mat, log) -> Material:
-    owner = f"material '{mat.name}'"
-    output = nodes.active_output(mat.node_tree)
-    if output is None:
-        # No node tree or no output for Cycles: Blender falls back to the viewport colour.
-        return Material(mat.name, [Lobe('diffuse', color=tuple(mat.diffuse_color[:3]))])
-    if nodes.source_of(output.inputs['Volume']) is not None:
-        log.add(f"{owner}: volume shaders are not supported; ignored")
-    if nodes.source_of(output.inputs['Displacement']) is not None:
-        log.add(f"{owner}: displacement is not supported; ignored")
-    lobes, emission = ShaderEvaluator(owner, log).evaluate(output.inputs['Surface'])
-    return Material(mat.name, lobes, emission)
 
 
 class MaterialTable:

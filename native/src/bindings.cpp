@@ -2,15 +2,18 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+#include "material_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
 #include "path_tracer.h"
 #include "scene.h"
+#include "shading_program.h"
 
 namespace nb = nanobind;
 using namespace tempera;
@@ -32,23 +35,26 @@ struct PyScene {
     In<float> positions, normals;
     In<int32_t> triangles, material_ids;
 
+    In<float> uvs;
+
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
-            In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
-            In<float> light_powers, In<float> camera, int width, int height, In<float> world,
-            int max_bounces)
-        : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_) {
+            In<int32_t> material_ids_, In<float> uvs_, std::vector<MaterialDesc> materials,
+            In<float> lights, In<float> light_powers, In<float> camera, int width, int height,
+            In<float> world, int max_bounces)
+        : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_),
+          uvs(uvs_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
+        if (uvs.size() != 0) require_size(uvs, 6 * T, "uvs");
         require_size(camera, 16, "camera");
         require_size(world, 3, "world");
-        if (lobes.size() % kLobeRecord || materials.size() % kMaterialRecord ||
-            lights.size() % kLightRecord)
+        if (lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
         size_t num_lights = lights.size() / kLightRecord;
         require_size(light_powers, num_lights, "light_powers");
-        size_t num_materials = materials.size() / kMaterialRecord;
+        size_t num_materials = materials.size();
         size_t num_vertices = positions.size() / 3;
         const int32_t* tri = triangles.data();
         for (size_t i = 0; i < 3 * T; ++i)
@@ -62,6 +68,7 @@ struct PyScene {
         scene.triangles = tri;
         scene.normals = normals.data();
         scene.material_ids = material_ids.data();
+        scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.num_triangles = int(T);
         const float* c = camera.data();
         Camera& cam = scene.camera;
@@ -77,8 +84,7 @@ struct PyScene {
         cam.height = height;
         scene.world = load3(world.data());
         scene.max_bounces = max_bounces;
-        scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
-                    int(num_materials), lights.data(), int(num_lights), light_powers.data());
+        scene.build(std::move(materials), lights.data(), int(num_lights), light_powers.data());
     }
 };
 
@@ -136,11 +142,13 @@ NB_MODULE(_core, m) {
           "Checks triangles in one pass: (first non-finite triangle or -1, degenerate count, "
           "repaired corner normals); fills `degenerate` and repairs `normals` in place.");
 
+    bind_materials(m);
+
     nb::class_<PyScene>(m, "Scene")
-        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, In<float>, int, int, In<float>, int>(),
+        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, std::vector<MaterialDesc>,
+                      In<float>, In<float>, In<float>, int, int, In<float>, int>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
-             nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("uvs"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
              nb::arg("max_bounces"))
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })

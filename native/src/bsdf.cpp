@@ -96,27 +96,33 @@ Vec3 eval_lobe(const Lobe& l, float eta, const Vec3& wo, const Vec3& wi, bool re
             }
             return f;
         }
+        default:  // kinds carried for the layered BSDF, not evaluated yet
+            return Vec3(0.f);
     }
     return Vec3(0.f);
 }
 
 }  // namespace
 
-Bsdf::Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo) {
-    bool front = dot(wo, hit.ng) >= 0.f;
-    ng_ = front ? hit.ng : -hit.ng;
-    Vec3 ns = front ? hit.ns : -hit.ns;
+Bsdf::Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns_in, const Vec3& ng, const Vec3& tangent,
+           const Vec3& wo) {
+    (void)tangent;  // for anisotropic lobes
+    bool front = dot(wo, ng) >= 0.f;
+    ng_ = front ? ng : -ng;
+    Vec3 ns = front ? ns_in : -ns_in;
     // A shading normal facing away from wo would make the local frame meaningless.
     if (dot(ns, wo) <= 0.f) ns = ng_;
     frame_ = Frame(ns);
     wo_ = frame_.to_local(wo);
     wo_.z = std::max(wo_.z, 1e-7f);
-    lobes_ = scene.lobes.data() + material.first_lobe;
-    num_lobes_ = material.num_lobes;
-    smooth_ = material.has_smooth_lobe;
-    for (int i = 0; i < num_lobes_; ++i) total_weight_ += lobes_[i].select_weight;
-    for (int i = 0; i < num_lobes_; ++i)
+    lobes_ = lobes;
+    num_lobes_ = num_lobes;
+    smooth_ = false;
+    for (int i = 0; i < num_lobes_; ++i) {
+        total_weight_ += lobes_[i].select_weight;
+        smooth_ |= is_smooth(lobes_[i]);
         if (lobes_[i].kind == LobeKind::Glass) eta_ = front ? lobes_[i].ior : 1.f / lobes_[i].ior;
+    }
 }
 
 Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
@@ -191,6 +197,8 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             }
             break;
         }
+        default:
+            return false;
     }
     Vec3 wi_world = frame_.to_world(wi);
     float pdf;

@@ -17,8 +17,12 @@ struct BsdfSample {
 
 class Bsdf {
   public:
-    // wo points away from the surface, towards where the ray came from.
-    Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo);
+    // The hit's lobes (the material's constant lobes, or those its program evaluated), the
+    // shading normal ns (bumped, if the material bumps) and the geometric normal ng in the
+    // triangle's own orientation, the anisotropy tangent, and wo: it points away from the
+    // surface, towards where the ray came from.
+    Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns, const Vec3& ng, const Vec3& tangent,
+         const Vec3& wo);
 
     bool has_smooth_lobe() const { return smooth_; }
     // f (without the cosine) and the mixture pdf for a direction wi; smooth lobes only.

@@ -6,29 +6,6 @@ namespace tempera {
 
 namespace {
 
-Lobe unpack_lobe(const float* r) {
-    Lobe lobe;
-    int kind = int(r[0]);
-    if (kind < 0 || kind > int(LobeKind::Plastic)) throw std::invalid_argument("unknown lobe kind");
-    lobe.kind = LobeKind(kind);
-    lobe.color = load3(r + 1);
-    lobe.alpha = std::max(r[4], 0.f);
-    lobe.ior = r[5];
-    lobe.tint = load3(r + 6);
-    lobe.specular = r[9];
-    if (!(lobe.ior > 0.f)) throw std::invalid_argument("a lobe has an IOR that is not positive");
-    float albedo = luminance(lobe.color);
-    // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
-    if (lobe.kind == LobeKind::Plastic) albedo += 0.04f * lobe.specular;
-    lobe.select_weight = std::max(albedo, 0.f);
-    return lobe;
-}
-
-bool is_smooth(const Lobe& lobe) {
-    return lobe.kind == LobeKind::Diffuse || lobe.kind == LobeKind::Plastic ||
-           lobe.alpha >= kDeltaAlpha;
-}
-
 Lamp unpack_lamp(const float* r) {
     Lamp lamp;
     int type = int(r[0]);
@@ -61,24 +38,11 @@ Lamp unpack_lamp(const float* r) {
 
 }  // namespace
 
-void Scene::build(const float* lobe_records, int num_lobes, const float* material_records,
-                  int num_materials, const float* light_records, int num_lamps,
-                  const float* light_powers) {
+void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_records,
+                  int num_lamps, const float* light_powers) {
     lobes.clear();
-    for (int i = 0; i < num_lobes; ++i) lobes.push_back(unpack_lobe(lobe_records + i * kLobeRecord));
     materials.clear();
-    for (int i = 0; i < num_materials; ++i) {
-        const float* r = material_records + i * kMaterialRecord;
-        Material m;
-        m.emission = load3(r);
-        m.first_lobe = int(r[3]);
-        m.num_lobes = int(r[4]);
-        if (m.first_lobe < 0 || m.num_lobes < 0 || m.first_lobe + m.num_lobes > num_lobes)
-            throw std::invalid_argument("a material's lobe range is out of bounds");
-        for (int k = 0; k < m.num_lobes; ++k)
-            m.has_smooth_lobe |= is_smooth(lobes[m.first_lobe + k]);
-        materials.push_back(m);
-    }
+    for (MaterialDesc& desc : material_descs) materials.push_back(build_material(std::move(desc), lobes));
     lamps.clear();
     std::vector<double> power;
     for (int i = 0; i < num_lamps; ++i) {

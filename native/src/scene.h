@@ -6,34 +6,14 @@
 #include <string>
 #include <vector>
 #include "camera.h"
+#include "lobe.h"
+#include "material.h"
 #include "math.h"
 
 namespace tempera {
 
-// Layouts of the packed records that tempera/native_scene.py builds.
-constexpr int kLobeRecord = 16;      // kind, rgb, alpha, ior, tint rgb, specular, ...
-constexpr int kMaterialRecord = 8;   // emission rgb, first lobe, lobe count, ...
+// Layout of the packed lamp records that tempera/lights.py builds.
 constexpr int kLightRecord = 24;     // see tempera/lights.py
-
-enum class LobeKind : int { Diffuse = 0, Glossy = 1, Glass = 2, Metal = 3, Plastic = 4 };
-
-struct Lobe {
-    LobeKind kind;
-    Vec3 color;          // albedo or specular colour, times the mix weight
-    float alpha;         // GGX alpha = roughness^2; below kDeltaAlpha the lobe is a mirror
-    float ior;
-    Vec3 tint;           // metal: F82 tint
-    float specular;      // plastic: Fresnel scale
-    float select_weight; // how often sampling picks this lobe
-};
-constexpr float kDeltaAlpha = 1e-4f;
-
-struct Material {
-    Vec3 emission;       // two-sided radiance
-    int first_lobe = 0;
-    int num_lobes = 0;
-    bool has_smooth_lobe = false;  // at least one lobe that next-event estimation can use
-};
 
 enum class LampType : int { Sphere = 0, Sun = 1, AreaRect = 2, AreaEllipse = 3 };
 constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2, kLampSoftFalloff = 4;
@@ -63,6 +43,7 @@ struct Scene {
     const int32_t* triangles = nullptr;
     const float* normals = nullptr;     // 9 floats per triangle
     const int32_t* material_ids = nullptr;
+    const float* uvs = nullptr;         // 6 floats per triangle (u, v per corner), or none
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;
@@ -86,9 +67,8 @@ struct Scene {
         return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));
     }
     // Builds the lobe/material/lamp tables and the light distribution; throws on bad input.
-    void build(const float* lobe_records, int num_lobes, const float* material_records,
-               int num_materials, const float* light_records, int num_lamps,
-               const float* light_powers);
+    void build(std::vector<MaterialDesc> material_descs, const float* light_records,
+               int num_lamps, const float* light_powers);
 };
 
 // A ray's hit, reconstructed from the triangle embree reported.

@@ -18,6 +18,9 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
       shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)), shadow_t_(capacity),
       shadow_slot_(capacity), shadow_value_(capacity) {
     finished_.reserve(capacity);
+    size_t registers = 0;
+    for (const Material& m : scene.materials) registers = std::max(registers, m.program.registers.size());
+    registers_.resize(registers);
     restart_.reserve(capacity);
 }
 
@@ -81,11 +84,24 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         ps.radiance += ps.beta * mat.emission * w;
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
-    if (ps.depth > scene_.max_bounces || mat.num_lobes == 0) {
+    if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0)) {
         finished_.push_back(slot);
         return;
     }
-    Bsdf bsdf(scene_, mat, hit, -d);
+    // A constant material uses its lobes as they are; only a per-hit one runs its program.
+    const Lobe* lobes = scene_.lobes.data() + mat.first_lobe;
+    int num_lobes = mat.num_lobes;
+    Vec3 ns = hit.ns, tangent(0.f);
+    if (mat.per_hit) {
+        ShadingPoint sp = make_shading_point(scene_, hit, d, ps.depth, mat.program.reads_offsets());
+        num_lobes = evaluate_material(mat, sp, registers_.data(), hit_lobes_, ns, tangent);
+        lobes = hit_lobes_;
+        if (num_lobes == 0) {
+            finished_.push_back(slot);
+            return;
+        }
+    }
+    Bsdf bsdf(lobes, num_lobes, ns, hit.ng, tangent, -d);
     int b = ps.depth;
     float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
           u_l2 = dim(slot, b, kDimLightV);

@@ -98,6 +98,8 @@ class Wavefront {
     std::vector<Vec3> shadow_value_;
     int num_shadow_ = 0;
     std::vector<int32_t> finished_, restart_;  // paths that ended this step
+    std::vector<float> registers_;             // a per-hit material's register file
+    Lobe hit_lobes_[kMaxHitLobes];             // and its lobes at the current hit
     WavefrontStats stats_;
 };
 

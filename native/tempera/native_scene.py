@@ -9,39 +9,39 @@ import numpy as np
 from . import _core
 from .lights import light_power, light_records
 from .scene_data import SceneData, SceneError
+from .shading import Program
 
-LOBE_KINDS = {"diffuse": 0, "glossy": 1, "glass": 2, "metal": 3, "plastic": 4}
-LOBE_RECORD = 16
-MATERIAL_RECORD = 8
+LOBE_FIELDS = {'color': 3, 'weight': 1, 'roughness': 1, 'ior': 1, 'tint': 3, 'specular': 1,
+               'anisotropy': 1, 'rotation': 1}
 
 
-def pack_materials(materials) -> tuple[np.ndarray, np.ndarray]:
-    """Materials as the core's packed lobe and material records."""
-    lobes, records = [], []
-    for m in materials:
-        first = len(lobes)
-        for lobe in m.lobes:
-            if lobe.kind not in LOBE_KINDS:
-                raise SceneError(f"material '{m.name}': unknown lobe kind '{lobe.kind}'")
-            if lobe.weight <= 0 or not any(c > 0 for c in lobe.color):
-                continue  # contributes nothing: model only what the scene needs
-            r = np.zeros(LOBE_RECORD, np.float32)
-            r[0] = LOBE_KINDS[lobe.kind]
-            r[1:4] = np.clip(np.asarray(lobe.color, np.float64) * lobe.weight, 0, None)
-            roughness = min(max(float(lobe.roughness), 0.0), 1.0)
-            r[4] = roughness * roughness  # Cycles: alpha = clamp(roughness, 0, 1)^2
-            r[5] = lobe.ior if lobe.ior > 0 else 1.0
-            r[6:9] = lobe.tint
-            r[9] = lobe.specular
-            lobes.append(r)
-        rec = np.zeros(MATERIAL_RECORD, np.float32)
-        rec[0:3] = np.clip(np.asarray(m.emission, np.float64), 0, None)
-        rec[3] = first
-        rec[4] = len(lobes) - first
-        records.append(rec)
-    lobe_arr = np.array(lobes, np.float32).reshape(-1, LOBE_RECORD)
-    mat_arr = np.array(records, np.float32).reshape(-1, MATERIAL_RECORD)
-    return lobe_arr, mat_arr
+def material_desc(m) -> "_core.MaterialDesc":
+    """One material as the core's record: its program, and each lobe parameter a register."""
+    program = Program() if m.program is None else m.program
+    registers = len(program.registers)
+    desc = _core.MaterialDesc()
+    desc.name = m.name
+    descs = []
+    for lobe in m.lobes:
+        kind = getattr(_core.LobeKind, lobe.kind, None)
+        if kind is None:
+            raise SceneError(f"material '{m.name}': unknown lobe kind '{lobe.kind}'")
+        d = _core.LobeDesc()
+        d.kind = kind
+        d.multiscatter = bool(lobe.multiscatter)
+        for name, width in LOBE_FIELDS.items():
+            setattr(d, name, program.reg(getattr(lobe, name), width).index)
+        descs.append(d)
+    desc.lobes = descs
+    desc.emission = program.reg(m.emission, 3).index
+    desc.normal = -1 if m.normal is None else program.reg(m.normal, 3).index
+    desc.tangent = -1 if m.tangent is None else program.reg(m.tangent, 3).index
+    desc.program = program.to_core()
+    if m.program is not None:
+        # The constants packing added are in the record now; the material stays as it was.
+        del program.registers[registers:]
+        program.forget_constants_from(registers)
+    return desc
 
 
 def camera_record(cam) -> np.ndarray:
@@ -75,14 +75,17 @@ class NativeScene:
 
         data.validate()
         self.data = data
-        lobes, materials = pack_materials(data.materials)
+        materials = [material_desc(m) for m in data.materials]
         radius = scene_radius(data)
         records = light_records(data.lights).reshape(-1, 24).astype(np.float32)
         powers = np.array([light_power(r, radius) for r in records], np.float32)
         cam = data.camera
+        uvs = (np.zeros(0, np.float32) if data.uvs is None
+               else np.ascontiguousarray(data.uvs, np.float32).reshape(-1))
+        self.uvs = uvs    # the core borrows it
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
-            material_ids=data.material_ids, lobes=lobes, materials=materials,
+            material_ids=data.material_ids, uvs=uvs, materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), width=int(cam.width), height=int(cam.height),
             world=np.asarray(data.world, np.float32), max_bounces=int(data.max_bounces))

@@ -60,21 +60,34 @@ class Light:
 
 @dataclass
 class Lobe:
-    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes."""
-    kind: str                     # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic'
+    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes.
+
+    Each parameter is a number (or RGB tuple), or a tempera.shading.Reg of the material's
+    program when the exporter compiled a node graph that computes it.
+    """
+    # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic' (Principled dielectric base), and
+    # the layers 'coat' | 'sheen', which scale every lobe listed after them; 'translucent' |
+    # 'transparent'.
+    kind: str
     color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour (the mix weight is separate)
     roughness: float = 0.0        # Blender roughness; alpha = roughness^2
-    ior: float = 1.5              # glass, plastic
-    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint (Principled 'Specular Tint')
+    ior: float = 1.5              # glass, plastic, coat
+    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint; plastic: specular tint
     specular: float = 1.0         # plastic: Fresnel scale (2 x Principled 'Specular IOR Level')
     weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader
+    anisotropy: float = 0.0       # glossy, metal, glass, plastic
+    rotation: float = 0.0
+    multiscatter: bool = False    # Multiscatter GGX energy compensation
 
 
 @dataclass
 class Material:
     name: str
-    lobes: list = field(default_factory=list)   # empty: a pure emitter or black
+    lobes: list = field(default_factory=list)   # empty: a pure emitter or black; top to bottom
     emission: tuple = (0.0, 0.0, 0.0)           # radiance, two-sided (strength x colour)
+    program: object = None        # tempera.shading.Program whose registers the lobes read
+    normal: object = None         # Reg of the shading normal (bump, normal map), or None
+    tangent: object = None        # Reg of the anisotropy tangent, or None
 
 
 @dataclass
@@ -138,8 +151,13 @@ class SceneData:
                 self.warnings.append(f"{repaired} corner normals were not finite or zero; "
                                      "used the face normal there")
         for m in self.materials:
-            values = [*m.emission] + [v for lobe in m.lobes
-                                      for v in (*lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
+            params = [m.emission] + [p for lobe in m.lobes
+                                     for p in (lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
+            # Numbers and colours; a program's registers are checked as one list.
+            values = [v for p in params if not hasattr(p, 'index')
+                      for v in (p if isinstance(p, (tuple, list)) else (p,))]
+            if m.program is not None:
+                values += m.program.registers
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
         for light in self.lights:

@@ -1,0 +1,178 @@
+#include "material.h"
+
+#include <stdexcept>
+
+#include "scene.h"
+
+namespace tempera {
+
+namespace {
+
+template <typename F>
+void for_each_parameter(const LobeDesc& d, F&& f) {
+    f(d.color, 3);
+    f(d.weight, 1);
+    f(d.roughness, 1);
+    f(d.ior, 1);
+    f(d.tint, 3);
+    f(d.specular, 1);
+    f(d.anisotropy, 1);
+    f(d.rotation, 1);
+}
+
+}  // namespace
+
+bool make_lobe(const LobeDesc& d, const float* regs, Lobe& l) {
+    float weight = regs[d.weight];
+    Vec3 c = load3(regs + d.color) * weight;
+    l.kind = d.kind;
+    l.color = {std::max(c.x, 0.f), std::max(c.y, 0.f), std::max(c.z, 0.f)};
+    if (!(weight > 0.f) || is_black(l.color) || !is_finite(l.color)) return false;
+    l.roughness = clamp01(regs[d.roughness]);
+    l.alpha = l.roughness * l.roughness;  // Cycles: alpha = clamp(roughness, 0, 1)^2
+    l.ior = regs[d.ior];
+    l.tint = load3(regs + d.tint);
+    l.specular = regs[d.specular];
+    l.anisotropy = regs[d.anisotropy];
+    l.rotation = regs[d.rotation];
+    l.multiscatter = d.multiscatter;
+    float albedo = luminance(l.color);
+    // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
+    if (l.kind == LobeKind::Plastic) albedo += 0.04f * l.specular;
+    // Kinds this BSDF does not evaluate are carried without a sampling weight.
+    bool evaluated = int(l.kind) <= int(LobeKind::Plastic);
+    l.select_weight = evaluated ? std::max(albedo, 0.f) : 0.f;
+    return true;
+}
+
+Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
+    const std::string owner = "material '" + desc.name + "'";
+    ShadingProgram& program = desc.program;
+    program.validate(owner);
+    const int n = int(program.registers.size());
+    auto check = [&](int reg, int width, const char* what) {
+        if (reg < 0 || reg + width > n)
+            throw std::invalid_argument(owner + ": " + what + " register is out of range");
+    };
+    if (desc.lobes.size() > size_t(kMaxHitLobes))
+        throw std::invalid_argument(owner + ": more than 16 lobes");
+    for (const LobeDesc& d : desc.lobes) {
+        if (int(d.kind) < 0 || int(d.kind) > int(LobeKind::Transparent))
+            throw std::invalid_argument(owner + ": unknown lobe kind");
+        for_each_parameter(d, [&](int reg, int width) { check(reg, width, "a lobe parameter"); });
+    }
+    check(desc.emission, 3, "the emission");
+    if (desc.normal >= 0) check(desc.normal, 3, "the normal");
+    if (desc.tangent >= 0) check(desc.tangent, 3, "the tangent");
+    program.fold();
+
+    Material m;
+    if (!program.is_constant(desc.emission, 3))
+        throw std::invalid_argument(owner + ": the emission varies over the surface");
+    Vec3 e = load3(program.registers.data() + desc.emission);
+    if (!is_finite(e)) throw std::invalid_argument(owner + ": the emission is not finite");
+    m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+
+    bool constant = desc.normal < 0 && desc.tangent < 0;
+    for (const LobeDesc& d : desc.lobes)
+        for_each_parameter(d, [&](int reg, int width) { constant &= program.is_constant(reg, width); });
+    if (!constant) {
+        m.per_hit = true;
+        m.program = std::move(program);
+        m.hit_lobes = std::move(desc.lobes);
+        m.normal = desc.normal;
+        m.tangent = desc.tangent;
+        m.has_smooth_lobe = true;  // decided per hit
+        return m;
+    }
+    m.first_lobe = int(lobes.size());
+    for (const LobeDesc& d : desc.lobes) {
+        Lobe l;
+        if (!make_lobe(d, program.registers.data(), l)) continue;  // model only what is needed
+        if (!(l.ior > 0.f)) throw std::invalid_argument(owner + ": a lobe has an IOR that is not positive");
+        lobes.push_back(l);
+        m.has_smooth_lobe |= is_smooth(l);
+    }
+    m.num_lobes = int(lobes.size()) - m.first_lobe;
+    return m;
+}
+
+int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lobe* out,
+                      Vec3& normal, Vec3& tangent) {
+    const ShadingProgram& program = m.program;
+    std::copy(program.registers.begin(), program.registers.end(), regs);
+    program.run(sp, regs);
+    int count = 0;
+    for (const LobeDesc& d : m.hit_lobes) {
+        if (!make_lobe(d, regs, out[count])) continue;
+        out[count].ior = std::max(out[count].ior, 1e-5f);  // Cycles' clamp of a per-hit IOR
+        ++count;
+    }
+    // Programs work facing wo, as Cycles does; the BSDF takes the hit's own orientation.
+    if (m.normal >= 0) {
+        Vec3 n = load3(regs + m.normal);
+        float len = length(n);
+        if (len > 0.f && std::isfinite(len)) normal = (sp.backfacing ? -n : n) / len;
+    }
+    if (m.tangent >= 0) tangent = load3(regs + m.tangent);
+    else tangent = sp.dpdu;
+    return count;
+}
+
+ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& d,
+                                int depth, bool offsets) {
+    ShadingPoint sp;
+    sp.p = hit.p;
+    sp.wo = -d;
+    sp.backfacing = dot(sp.wo, hit.ng) < 0.f;
+    sp.ng = sp.backfacing ? -hit.ng : hit.ng;
+    sp.ns = sp.backfacing ? -hit.ns : hit.ns;
+    sp.depth = depth;
+    sp.ray_length = hit.t;
+    Vec3 v0 = scene.vertex(hit.triangle, 0), v1 = scene.vertex(hit.triangle, 1),
+         v2 = scene.vertex(hit.triangle, 2);
+    sp.dpdu = v0 - v2;
+    Vec3 e1 = v1 - v0, e2 = v2 - v0;
+    Vec3 dpdu_uv(0.f), dpdv_uv(0.f);
+    if (scene.uvs) {
+        const float* t = scene.uvs + 6 * size_t(hit.triangle);
+        float b0 = 1.f - hit.b1 - hit.b2;
+        sp.u = b0 * t[0] + hit.b1 * t[2] + hit.b2 * t[4];
+        sp.v = b0 * t[1] + hit.b1 * t[3] + hit.b2 * t[5];
+        float du1 = t[2] - t[0], dv1 = t[3] - t[1], du2 = t[4] - t[0], dv2 = t[5] - t[1];
+        float det = du1 * dv2 - du2 * dv1;
+        if (det != 0.f && std::isfinite(1.f / det)) {
+            dpdu_uv = (e1 * dv2 - e2 * dv1) / det;
+            dpdv_uv = (e2 * du1 - e1 * du2) / det;
+        }
+    }
+    // The UV tangent frame (per triangle; Cycles interpolates MikkTSpace tangents instead).
+    Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
+    float t_len = length(t);
+    sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
+    sp.uv_sign = dot(cross(sp.ns, sp.uv_tangent), dpdv_uv) < 0.f ? -1.f : 1.f;
+    if (offsets) {
+        // Two steps in the tangent plane of a tenth of a pixel's footprint at a camera hit
+        // (Cycles' ray differential there, times the Bump node's default Filter Width 0.1),
+        // never below the position's precision.
+        constexpr float kFilterWidth = 0.1f;
+        const Camera& cam = scene.camera;
+        float pixel = 2.f * cam.half_width / float(cam.width);
+        float scale = 1.f + std::max(std::fabs(hit.p.x), std::max(std::fabs(hit.p.y), std::fabs(hit.p.z)));
+        float h = std::max(hit.t * pixel * kFilterWidth, 1e-5f * scale);
+        Frame f(sp.ns);
+        sp.dp_dx = f.s * h;
+        sp.dp_dy = f.t * h;
+        // UV steps: the dual basis of (dpdu, dpdv) in the triangle's plane.
+        Vec3 n = cross(dpdu_uv, dpdv_uv);
+        float nn = dot(n, n);
+        if (nn > 0.f) {
+            Vec3 gu = cross(dpdv_uv, n) / nn, gv = cross(n, dpdu_uv) / nn;
+            sp.du_dx = dot(sp.dp_dx, gu); sp.dv_dx = dot(sp.dp_dx, gv);
+            sp.du_dy = dot(sp.dp_dy, gu); sp.dv_dy = dot(sp.dp_dy, gv);
+        }
+    }
+    return sp;
+}
+
+}  // namespace tempera

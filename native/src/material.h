@@ -1,0 +1,67 @@
+// Materials as the exporter describes them (MaterialDesc, LobeDesc: the records Python fills
+// by name through the bindings) and as the core keeps them (Material).
+//
+// Every lobe parameter is a register of the material's shading program. After folding, a
+// material whose lobes all read constant registers becomes constant lobes in Scene::lobes,
+// shaded exactly as before programs existed; the others keep their program and evaluate
+// their lobes at each hit (evaluate_material).
+#pragma once
+#include <string>
+#include <vector>
+#include "lobe.h"
+#include "shading_program.h"
+
+namespace tempera {
+
+struct SurfaceHit;
+struct Scene;
+
+// Register indices of a lobe's parameters; colours and tints are vec3.
+struct LobeDesc {
+    LobeKind kind = LobeKind::Diffuse;
+    int color = 0, weight = 0, roughness = 0, ior = 0, tint = 0, specular = 0;
+    int anisotropy = 0, rotation = 0;
+    bool multiscatter = false;
+};
+
+struct MaterialDesc {
+    std::string name;
+    ShadingProgram program;
+    std::vector<LobeDesc> lobes;  // top to bottom
+    int emission = 0;             // vec3 register; must fold to a constant
+    int normal = -1;              // vec3 register of the shading normal (bump), or -1
+    int tangent = -1;             // vec3 register of the anisotropy tangent, or -1
+};
+
+constexpr int kMaxHitLobes = 16;
+
+struct Material {
+    Vec3 emission;       // two-sided radiance
+    int first_lobe = 0;  // constant lobes in Scene::lobes
+    int num_lobes = 0;
+    bool has_smooth_lobe = false;  // at least one lobe that next-event estimation can use
+    // Per-hit evaluation; `per_hit` false means the constant lobes above.
+    bool per_hit = false;
+    ShadingProgram program;
+    std::vector<LobeDesc> hit_lobes;
+    int normal = -1, tangent = -1;
+};
+
+// Validates and folds `desc`; constant lobes are appended to `lobes`. Throws
+// std::invalid_argument naming the material on a bad record.
+Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes);
+
+// A lobe from its parameters' registers; false if it contributes nothing.
+bool make_lobe(const LobeDesc& d, const float* regs, Lobe& out);
+
+// The lobes of a per-hit material at sp, into out (kMaxHitLobes); returns their number.
+// `normal` receives the shading normal (in the hit's own orientation) and `tangent` the
+// anisotropy tangent.
+int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lobe* out,
+                      Vec3& normal, Vec3& tangent);
+
+// The shading point of a hit; `offsets` adds the bump offsets.
+ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& d,
+                                int depth, bool offsets);
+
+}  // namespace tempera

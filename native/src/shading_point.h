@@ -1,0 +1,26 @@
+// What a material's program may read at a hit: Cycles' ShaderData, reduced to what the
+// supported nodes use. Built by the wavefront only for materials that have a program.
+#pragma once
+#include "math.h"
+
+namespace tempera {
+
+struct ShadingPoint {
+    Vec3 p;            // world position
+    Vec3 ns;           // interpolated shading normal, turned to the side of wo (as Cycles' N)
+    Vec3 ng;           // geometric normal, turned to the side of wo (Cycles' Ng)
+    Vec3 wo;           // unit direction back along the incoming ray (Cycles' I)
+    Vec3 dpdu;         // Cycles' triangle dPdu (v0 - v2): the default anisotropy tangent
+    float u = 0, v = 0;  // the render UV map; 0 where the mesh has none
+    bool backfacing = false;
+    int depth = 0;       // scatterings before this hit: 0 for a camera ray
+    float ray_length = 0;
+    // Bump evaluation: the height is evaluated again at p + dp_dx and p + dp_dy (two small
+    // steps in the tangent plane), where the UVs move by duv_dx and duv_dy.
+    Vec3 dp_dx, dp_dy;
+    float du_dx = 0, dv_dx = 0, du_dy = 0, dv_dy = 0;
+    Vec3 uv_tangent;     // unit tangent along +u of the UV map, for tangent-space normal maps
+    float uv_sign = 1;   // handedness of the UV map on this triangle (bitangent sign)
+};
+
+}  // namespace tempera
