@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "bump_correction.h"
 #include "scene.h"
 
 namespace tempera {
@@ -18,6 +19,11 @@ void for_each_parameter(const LobeDesc& d, F&& f) {
     f(d.specular, 1);
     f(d.anisotropy, 1);
     f(d.rotation, 1);
+}
+
+bool is_diffuse_like(LobeKind kind) {
+    return kind == LobeKind::Diffuse || kind == LobeKind::Plastic || kind == LobeKind::Translucent ||
+           kind == LobeKind::Sheen;
 }
 
 }  // namespace
@@ -112,7 +118,15 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     if (m.normal >= 0) {
         Vec3 n = load3(regs + m.normal);
         float len = length(n);
-        if (len > 0.f && std::isfinite(len)) normal = (sp.backfacing ? -n : n) / len;
+        if (len > 0.f && std::isfinite(len)) {
+            n = n / len;
+            // Cycles lifts the normal of specular closures only; the core has one normal per
+            // hit, so a material with a diffuse lobe keeps it as it is.
+            bool specular = count > 0;
+            for (int i = 0; i < count; ++i) specular &= !is_diffuse_like(out[i].kind);
+            if (specular) n = valid_specular_reflection(sp.ng, sp.wo, n);
+            normal = sp.backfacing ? -n : n;
+        }
     }
     if (m.tangent >= 0) tangent = load3(regs + m.tangent);
     else tangent = sp.dpdu;

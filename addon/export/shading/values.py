@@ -17,6 +17,16 @@ LUMINANCE = (0.2126, 0.7152, 0.0722)
 TABLE_SIZE = 256         # Cycles' RAMP_TABLE_SIZE: ramps and curves are baked like this
 
 
+def socket(sockets, key):
+    """A socket by index, identifier or name (identifiers tell apart the Mix node's A/B)."""
+    if isinstance(key, int):
+        return sockets[key]
+    for s in sockets:
+        if s.identifier == key:
+            return s
+    return sockets[key]
+
+
 def _m(name):
     return getattr(_core.MathOp, name)
 
@@ -151,7 +161,7 @@ class ValueCompiler:
         return self._cache[key]
 
     def _in(self, node, key, context, variant, want=None):
-        return self.value(node.inputs[key], context, variant, want)
+        return self.value(socket(node.inputs, key), context, variant, want)
 
     def node_value(self, node, context, variant):
         return {node.outputs[0].identifier: float(node.outputs[0].default_value)}
