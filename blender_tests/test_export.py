@@ -727,3 +727,64 @@ def test_no_world_is_black_and_max_bounces(scene, export):
     scene.cycles.max_bounces = 5
     sd = export()
     assert sd.world == (0.0, 0.0, 0.0) and sd.max_bounces == 5
+
+
+# Compiled node graphs
+
+def test_value_node_on_roughness_is_a_constant(scene, export):
+    """Issue 8: a Value node at 0.1 on Roughness rendered at 0.5; now it folds to 0.1."""
+    mat = principled("Valued", Roughness=0.5)
+    tree = mat.node_tree
+    v = tree.nodes.new('ShaderNodeValue')
+    v.outputs[0].default_value = 0.1
+    tree.links.new(v.outputs[0], tree.nodes["Principled BSDF"].inputs['Roughness'])
+    m, warnings = export_material(export, mat)
+    assert warnings == [] and m.lobes[0].roughness == pytest.approx(0.1)
+
+
+def test_node_groups_are_flattened_with_their_defaults(scene, export):
+    group = bpy.data.node_groups.new("Tint", 'ShaderNodeTree')
+    group.interface.new_socket("Factor", in_out='INPUT', socket_type='NodeSocketFloat').default_value = 0.25
+    group.interface.new_socket("Out", in_out='OUTPUT', socket_type='NodeSocketColor')
+    gi, go = group.nodes.new('NodeGroupInput'), group.nodes.new('NodeGroupOutput')
+    comb = group.nodes.new('ShaderNodeCombineColor')
+    group.links.new(gi.outputs['Factor'], comb.inputs[0])
+    comb.inputs[1].default_value = 0.5
+    group.links.new(comb.outputs[0], go.inputs['Out'])
+    mat, diffuse = shader_material("Grouped", 'ShaderNodeBsdfDiffuse')
+    node = mat.node_tree.nodes.new('ShaderNodeGroup')
+    node.node_tree = group
+    node.inputs['Factor'].default_value = 0.75          # the instance's value wins
+    mat.node_tree.links.new(node.outputs['Out'], diffuse.inputs['Color'])
+    sd_mat, warnings = export_material(export, mat)
+    assert warnings == []
+    # The group's output is computed by the program; the core folds it to a constant.
+    from tempera import _core
+    from tempera.native_scene import material_desc
+    desc = material_desc(sd_mat)
+    regs, left = _core.run_program(desc.program)
+    assert left == 0
+    color = desc.lobes[0].color
+    assert regs[color:color + 3] == pytest.approx([0.75, 0.5, 0.0])
+
+
+def test_image_texture_drives_base_color_per_hit(scene, export):
+    mat = principled("Textured", Roughness=0.0)
+    tree = mat.node_tree
+    tex = tree.nodes.new('ShaderNodeTexImage')
+    tex.image = bpy.data.images.new("Grid", 8, 8)
+    tree.links.new(tex.outputs['Color'], tree.nodes["Principled BSDF"].inputs['Base Color'])
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    (plastic,) = m.lobes
+    assert isinstance(plastic.color, Reg) and plastic.color.varying
+    assert len(m.program.textures) == 1
+
+
+def test_unsupported_output_of_a_supported_node_warns(scene, export):
+    mat, diffuse = shader_material("Generated", 'ShaderNodeBsdfDiffuse')
+    coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
+    mat.node_tree.links.new(coords.outputs['Generated'], diffuse.inputs['Color'])
+    _, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Generated': output 'Generated' of node '{coords.name}' "
+                        "(Texture Coordinate) is not supported; used 0"]

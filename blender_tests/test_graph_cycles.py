@@ -373,3 +373,77 @@ def test_the_comparison_fails_when_the_graph_is_ignored(tmp_path):
     t_mean, t_se, _ = render_tempera(sc, data)
     z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
     assert np.all(np.abs(z) > 4 * K), z
+
+
+def target_scene():
+    """Issue 8's target: Principled default, metal and glass spheres over a floor whose
+    Principled base colour is an image texture (through a node group that scales its UVs)
+    and whose normal is bumped by the same image."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.resolution_x = sc.render.resolution_y = RES
+    sc.render.resolution_percentage = 100
+    sc.cycles.max_bounces = 4
+    world = bpy.data.worlds.new("Sky")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (*SKY, 1)
+    sc.world = world
+
+    image = bpy.data.images.new("Grid", 64, 64)
+    image.generated_type = 'COLOR_GRID'
+    scale = bpy.data.node_groups.new("Tile", 'ShaderNodeTree')
+    scale.interface.new_socket("UV", in_out='INPUT', socket_type='NodeSocketVector')
+    scale.interface.new_socket("Tiled", in_out='OUTPUT', socket_type='NodeSocketVector')
+    gi, go = scale.nodes.new('NodeGroupInput'), scale.nodes.new('NodeGroupOutput')
+    mapping = scale.nodes.new('ShaderNodeMapping')
+    mapping.inputs['Scale'].default_value = (2.0, 2.0, 1.0)
+    scale.links.new(gi.outputs['UV'], mapping.inputs['Vector'])
+    scale.links.new(mapping.outputs[0], go.inputs['Tiled'])
+
+    floor_mat = bpy.data.materials.new("Floor")
+    t = floor_mat.node_tree
+    bsdf = t.nodes["Principled BSDF"]
+    group = t.nodes.new('ShaderNodeGroup')
+    group.node_tree = scale
+    link(t, t.nodes.new('ShaderNodeTexCoord').outputs['UV'], group.inputs['UV'])
+    tex = t.nodes.new('ShaderNodeTexImage')
+    tex.image = image
+    link(t, group.outputs['Tiled'], tex.inputs['Vector'])
+    link(t, tex.outputs['Color'], bsdf.inputs['Base Color'])
+    bump = t.nodes.new('ShaderNodeBump')
+    bump.inputs['Distance'].default_value = 0.01
+    bump.inputs['Strength'].default_value = 0.5
+    link(t, tex.outputs['Color'], bump.inputs['Height'])
+    link(t, bump.outputs['Normal'], bsdf.inputs['Normal'])
+
+    bpy.ops.mesh.primitive_plane_add(size=4.0)
+    bpy.context.object.data.materials.append(floor_mat)
+    spheres = [("Default", {}), ("Metal", {"Metallic": 1.0, "Roughness": 0.3,
+                                           "Base Color": (0.9, 0.6, 0.3, 1)}),
+               ("Glass", {"Transmission Weight": 1.0, "Roughness": 0.0})]
+    for i, (name, inputs) in enumerate(spheres):
+        mat = bpy.data.materials.new(name)
+        for key, value in inputs.items():
+            mat.node_tree.nodes["Principled BSDF"].inputs[key].default_value = value
+        bpy.ops.mesh.primitive_uv_sphere_add(radius=0.45, location=(-1.0 + i, 0.2, 0.45),
+                                             segments=32, ring_count=16)
+        bpy.ops.object.shade_smooth()
+        bpy.context.object.data.materials.append(mat)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.location = (0.0, -3.6, 2.2)
+    from mathutils import Vector
+    cam.rotation_euler = (Vector((0.0, 0.0, 0.3)) - cam.location).to_track_quat('-Z', 'Y').to_euler()
+    sc.collection.objects.link(cam)
+    sc.camera = cam
+    return sc
+
+
+def test_issue_target_scene(tmp_path):
+    """Within 1% of Cycles per channel (the mean's noise is checked to be well below 1%)."""
+    sc = target_scene()
+    c_mean, c_se = render_cycles(sc, tmp_path)
+    t_mean, t_se, data = render_tempera(sc)
+    report = f"target: Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, ratio {np.round(t_mean / c_mean, 4)}"
+    print(report)
+    assert data.warnings == [], data.warnings
+    assert np.all(np.sqrt(c_se ** 2 + t_se ** 2) < 0.004 * c_mean), report
+    assert np.all(np.abs(t_mean / c_mean - 1) < 0.01), report

@@ -1,37 +1,17 @@
-"""Reading Blender node trees as constants: the active output, what feeds a socket, default values.
+"""Reading the emitter node trees of worlds and lamps: the active output, what feeds a socket,
+default values. (Material graphs compile to programs: see addon/export/shading.)
 
-Tempera has no texture system yet, so every input is a constant: a linked input is reported
-and replaced by the value typed into the socket.
+Emitters are constant: a linked input is reported and replaced by the socket's own value.
 """
+from .shading.graph import active_output, source
 
-
-def active_output(node_tree):
-    """The output node Cycles renders from (target ALL or CYCLES), or None."""
-    if node_tree is None:
-        return None
-    return node_tree.get_output_node('CYCLES')
+__all__ = ["active_output", "source_of", "value", "warn_linked_inputs"]
 
 
 def source_of(socket):
-    """The (node, output socket) that feeds `socket`, or None if nothing does.
-
-    Reroutes and muted nodes are transparent in Blender's evaluation, so they are here too.
-    """
-    while True:
-        links = [link for link in socket.links if link.is_valid and not link.is_muted]
-        if not links:
-            return None
-        node, out = links[0].from_node, links[0].from_socket
-        if node.type == 'REROUTE':
-            socket = node.inputs[0]
-        elif node.mute:
-            # A muted node forwards the input its internal link ties to this output.
-            through = [link.from_socket for link in node.internal_links if link.to_socket == out]
-            if not through:
-                return None
-            socket = through[0]
-        else:
-            return node, out
+    """The (node, output socket) that feeds `socket`, or None if nothing does."""
+    src = source(socket)
+    return None if src.node is None else (src.node, src.output)
 
 
 def value(socket):

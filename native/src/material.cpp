@@ -71,6 +71,12 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     if (desc.normal >= 0) check(desc.normal, 3, "the normal");
     if (desc.tangent >= 0) check(desc.tangent, 3, "the tangent");
     program.fold();
+    std::vector<std::pair<int, int>> roots = {{desc.emission, 3}};
+    for (const LobeDesc& d : desc.lobes)
+        for_each_parameter(d, [&](int reg, int width) { roots.emplace_back(reg, width); });
+    if (desc.normal >= 0) roots.emplace_back(desc.normal, 3);
+    if (desc.tangent >= 0) roots.emplace_back(desc.tangent, 3);
+    program.prune(roots);
 
     Material m;
     if (!program.is_constant(desc.emission, 3))

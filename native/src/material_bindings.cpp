@@ -31,7 +31,7 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(Op, ColorConvert) TEMPERA_VALUE(Op, Luminance) TEMPERA_VALUE(Op, Smoothstep)
         TEMPERA_VALUE(Op, Ramp) TEMPERA_VALUE(Op, Curves) TEMPERA_VALUE(Op, Input)
         TEMPERA_VALUE(Op, Fresnel) TEMPERA_VALUE(Op, LayerWeight) TEMPERA_VALUE(Op, Bump)
-        TEMPERA_VALUE(Op, NormalMap);
+        TEMPERA_VALUE(Op, NormalMap) TEMPERA_VALUE(Op, ImageTexture);
     nb::enum_<MathOp>(m, "MathOp")
         TEMPERA_VALUE(MathOp, ADD) TEMPERA_VALUE(MathOp, SUBTRACT) TEMPERA_VALUE(MathOp, MULTIPLY)
         TEMPERA_VALUE(MathOp, DIVIDE) TEMPERA_VALUE(MathOp, MULTIPLY_ADD) TEMPERA_VALUE(MathOp, POWER)
@@ -105,7 +105,8 @@ void bind_materials(nb::module_& m) {
         .def(nb::init<>())
         .def_rw("registers", &ShadingProgram::registers)
         .def_rw("code", &ShadingProgram::code)
-        .def_rw("tables", &ShadingProgram::tables);
+        .def_rw("tables", &ShadingProgram::tables)
+        .def_rw("textures", &ShadingProgram::textures);
 
     nb::class_<LobeDesc>(m, "LobeDesc")
         .def(nb::init<>())

@@ -63,6 +63,7 @@ Signature signature(const Instruction& in) {
         case Op::LayerWeight: return {2, 1, 3, 0, true};
         case Op::Bump: return {3, 3, 2, 3, true};
         case Op::NormalMap: return {3, 1, 3, 0, true};
+        case Op::ImageTexture: return {4, 3, 0, 0, true};  // never folded: it reads a texture
         case Op::Count: break;
     }
     return {};
@@ -77,6 +78,7 @@ int mode_count(Op op) {
         case Op::Input: return int(InputKind::Count);
         case Op::NormalMap: return int(NormalSpace::Count);
         case Op::Smoothstep: case Op::Bump: return 2;
+        case Op::ImageTexture: return 512;
         default: return 1;
     }
 }
@@ -279,7 +281,15 @@ float fresnel_node(float cosi, float eta) {
     return 0.5f * a * a * (1.f + b * b);
 }
 
-void execute(const Instruction& in, const ShadingPoint& sp, const float* tables, float* r) {
+void image_lookup(const Instruction& in, const ImageTexture& texture, const float* uv, float* d) {
+    auto interpolation = Interpolation(in.mode & 15);
+    auto extension = Extension((in.mode >> 4) & 15);
+    Rgba c = texture.lookup(uv[0], uv[1], interpolation, extension, (in.mode & 256) != 0);
+    d[0] = c.r; d[1] = c.g; d[2] = c.b; d[3] = c.a;
+}
+
+void execute(const Instruction& in, const ShadingPoint& sp, const float* tables,
+             ImageTexture* const* textures, float* r) {
     float* d = r + in.dst;
     const float* a = r + in.a;
     const float* b = r + in.b;
@@ -352,6 +362,7 @@ void execute(const Instruction& in, const ShadingPoint& sp, const float* tables,
         }
         case Op::Bump: store3(d, bump(sp, a, b[0], b[1], load3(c), in.mode == 1)); return;
         case Op::NormalMap: store3(d, normal_map(sp, NormalSpace(in.mode), a[0], load3(b))); return;
+        case Op::ImageTexture: image_lookup(in, *textures[in.c], a, d); return;
         case Op::Count: return;
     }
 }
@@ -384,7 +395,12 @@ void ShadingProgram::validate(const std::string& owner) const {
             check(in.a, s.a, false);
         }
         check(in.b, s.b, false);
-        if (s.c_table) {
+        if (in.op == Op::ImageTexture) {
+            if (in.c < 0 || size_t(in.c) >= textures.size() || textures[in.c] == nullptr)
+                fail("an image texture index is out of range");
+            if ((in.mode & 15) > int(Interpolation::Smart) || ((in.mode >> 4) & 15) > int(Extension::Mirror))
+                fail("unknown image interpolation or extension");
+        } else if (s.c_table) {
             int header = in.op == Op::Ramp ? kRampHeader : kCurvesHeader;
             if (in.c < 0 || size_t(in.c) + header > tables.size()) fail("a table is out of range");
             float size = tables[in.c];
@@ -417,7 +433,7 @@ void ShadingProgram::fold() {
         bool constant = !s.reads_point && all_known(in.a, s.a) && all_known(in.b, s.b) &&
                         (s.c_table || all_known(in.c, s.c));
         if (constant) {
-            execute(in, nowhere, tables.data(), registers.data());
+            execute(in, nowhere, tables.data(), textures.data(), registers.data());
             for (int k = 0; k < s.dst; ++k) known_[in.dst + k] = 1;
         } else {
             kept.push_back(in);
@@ -427,6 +443,29 @@ void ShadingProgram::fold() {
     code.swap(kept);
 }
 
+void ShadingProgram::prune(const std::vector<std::pair<int, int>>& roots) {
+    std::vector<uint8_t> live(registers.size(), 0);
+    for (auto [reg, width] : roots)
+        for (int k = 0; k < width; ++k) live[reg + k] = 1;
+    auto mark = [&](int reg, int width) {
+        for (int k = 0; k < width; ++k) live[reg + k] = 1;
+    };
+    std::vector<Instruction> kept;
+    for (auto it = code.rbegin(); it != code.rend(); ++it) {
+        Signature s = signature(*it);
+        bool needed = false;
+        for (int k = 0; k < s.dst; ++k) needed |= live[it->dst + k] != 0;
+        if (!needed) continue;
+        if (!s.a_literal) mark(it->a, s.a);
+        mark(it->b, s.b);
+        if (!s.c_table) mark(it->c, s.c);
+        kept.push_back(*it);
+    }
+    code.assign(kept.rbegin(), kept.rend());
+    reads_offsets_ = false;
+    for (const Instruction& in : code) reads_offsets_ |= in.op == Op::Input && in.a != 0;
+}
+
 bool ShadingProgram::is_constant(int reg, int width) const {
     for (int k = 0; k < width; ++k)
         if (size_t(reg + k) >= known_.size() || !known_[reg + k]) return false;
@@ -434,7 +473,7 @@ bool ShadingProgram::is_constant(int reg, int width) const {
 }
 
 void ShadingProgram::run(const ShadingPoint& sp, float* regs) const {
-    for (const Instruction& in : code) execute(in, sp, tables.data(), regs);
+    for (const Instruction& in : code) execute(in, sp, tables.data(), textures.data(), regs);
 }
 
 }  // namespace tempera

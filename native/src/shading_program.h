@@ -14,7 +14,9 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
+#include "image_texture.h"
 #include "shading_point.h"
 
 namespace tempera {
@@ -43,6 +45,8 @@ enum class Op : int32_t {
     Bump,            // dst3 = bumped normal: heights a3 (centre, +dx, +dy), (strength, distance) b2,
                      //        normal c3; mode 1 inverts
     NormalMap,       // dst3 = normal from colour b3 at strength a1 in space[mode]
+    ImageTexture,    // dst4 = textures[c] at uv a3; mode = interpolation | extension << 4,
+                     //        | 256 to unassociate alpha (when the node's Alpha is used)
     Count
 };
 
@@ -107,12 +111,16 @@ class ShadingProgram {
     std::vector<float> registers;     // the initial register file
     std::vector<Instruction> code;
     std::vector<float> tables;        // Color Ramp / RGB Curves tables, addressed by offset
+    std::vector<ImageTexture*> textures;  // borrowed: the exporter's image cache owns them
 
     // Checks every operand range and the SSA order; throws std::invalid_argument naming
     // `owner` on a program the exporter got wrong.
     void validate(const std::string& owner) const;
     // Runs what does not depend on the shading point once, into `registers`, and drops it.
     void fold();
+    // Drops the instructions no root register (reg, width) depends on: a node output that
+    // nothing uses costs nothing per hit.
+    void prune(const std::vector<std::pair<int, int>>& roots);
     bool is_constant(int reg, int width) const;
     bool reads_offsets() const { return reads_offsets_; }
     // Evaluates the code on `regs`, which the caller has filled from `registers`.

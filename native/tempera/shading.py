@@ -37,6 +37,7 @@ class Program:
         self.registers: list[float] = []
         self.code: list = []
         self.tables: list[float] = []
+        self.textures: list = []          # _core.ImageTexture objects Op.ImageTexture indexes
         self._constants: dict = {}
 
     def _alloc(self, values) -> int:
@@ -93,9 +94,18 @@ class Program:
         self.tables.extend(float(v) for v in values)
         return offset
 
+    def texture(self, texture) -> int:
+        """The index of an image texture in this program's list."""
+        for i, t in enumerate(self.textures):
+            if t is texture:
+                return i
+        self.textures.append(texture)
+        return len(self.textures) - 1
+
     def to_core(self) -> "_core.ShadingProgram":
         p = _core.ShadingProgram()
         p.registers = list(self.registers)
         p.code = list(self.code)
         p.tables = list(self.tables)
+        p.textures = list(self.textures)
         return p

@@ -340,12 +340,8 @@ class ValueCompiler:
     # Inputs
 
     def node_tex_coord(self, node, context, variant):
-        out = {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
-        for name in ('Generated', 'Object', 'Normal', 'Camera', 'Window'):
-            if node.outputs[name].is_linked:
-                self.warn(f"Texture Coordinate {where(node, context)} output '{name}' is not "
-                          f"supported; used 0")
-        return out
+        # Unlisted outputs (Generated, Object, Normal, Camera, Window) warn in value().
+        return {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
 
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
@@ -357,19 +353,12 @@ class ValueCompiler:
         out = {'Position': self.input('POSITION', variant), 'Normal': self.input('NORMAL'),
                'True Normal': self.input('TRUE_NORMAL'), 'Incoming': self.input('INCOMING'),
                'Backfacing': self.input('BACKFACING'), 'Tangent': self.input('TANGENT')}
-        for name in ('Parametric', 'Pointiness', 'Random Per Island'):
-            if node.outputs[name].is_linked:
-                self.warn(f"Geometry {where(node, context)} output '{name}' is not supported; used 0")
         return out
 
     def node_light_path(self, node, context, variant):
         out = {'Is Camera Ray': self.input('IS_CAMERA_RAY'), 'Ray Depth': self.input('RAY_DEPTH'),
                'Ray Length': self.input('RAY_LENGTH'), 'Is Shadow Ray': 0.0,
                'Is Volume Scatter Ray': 0.0, 'Portal Depth': 0.0, 'Transparent Depth': 0.0}
-        for o in node.outputs:
-            if o.is_linked and o.name not in out:
-                self.warn(f"Light Path {where(node, context)} output '{o.name}' is not "
-                          f"supported; used 0")
         return out
 
     def _normal(self, node, context, variant, key='Normal'):
@@ -386,6 +375,29 @@ class ValueCompiler:
         r = self.p.emit(Op.LayerWeight, 2, self._in(node, 'Blend', context, variant),
                         self._normal(node, context, variant), widths=(1, 3), reads_point=True)
         return {'Fresnel': r.lane(0), 'Facing': r.lane(1)}
+
+    INTERPOLATION = {'Linear': 0, 'Closest': 1, 'Cubic': 2, 'Smart': 3}
+    EXTENSION = {'REPEAT': 0, 'EXTEND': 1, 'CLIP': 2, 'MIRROR': 3}
+
+    def node_image_texture(self, node, context, variant):
+        image = node.image
+        if image is None:
+            self.warn(f"Image Texture {where(node, context)} has no image; used black")
+            return {'Color': (0.0, 0.0, 0.0), 'Alpha': 0.0}
+        if node.projection != 'FLAT':
+            self.warn(f"Image Texture {where(node, context)}: projection {node.projection} is "
+                      f"not supported; used FLAT")
+        from ..images import image_texture    # bpy and OpenImageIO: only when a node needs it
+        texture = self.p.texture(image_texture(image, self.owner, self.log))
+        if self.linked(node.inputs['Vector'], context):
+            uv = self._in(node, 'Vector', context, variant)
+        else:
+            uv = self.input('UV', variant)
+        mode = (self.INTERPOLATION[node.interpolation] | self.EXTENSION[node.extension] << 4
+                | (256 if node.outputs['Alpha'].is_linked else 0))
+        r = self.p.emit(Op.ImageTexture, 4, uv, mode=mode, widths=(3, 0, 0), reads_point=True,
+                        table=texture)
+        return {'Color': Reg(r.index, 3, True), 'Alpha': r.lane(3)}
 
     def node_mapping(self, node, context, variant):
         kind = node.vector_type
@@ -483,4 +495,5 @@ HANDLERS = {
     'MAPPING': ValueCompiler.node_mapping,
     'BUMP': ValueCompiler.node_bump,
     'NORMAL_MAP': ValueCompiler.node_normal_map,
+    'TEX_IMAGE': ValueCompiler.node_image_texture,
 }
