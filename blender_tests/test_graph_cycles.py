@@ -123,6 +123,23 @@ def output(tree):
     return tree.nodes["Material Output"].inputs["Surface"]
 
 
+def uv_lanes(tree):
+    """The X, Y outputs of a Separate XYZ of the UV."""
+    sep = tree.nodes.new('ShaderNodeSeparateXYZ')
+    link(tree, tree.nodes.new('ShaderNodeTexCoord').outputs['UV'], sep.inputs[0])
+    return sep.outputs['X'], sep.outputs['Y']
+
+
+def math_node(tree, operation, a, b=None):
+    """A Math node of `operation` on socket a and a typed-in b."""
+    node = tree.nodes.new('ShaderNodeMath')
+    node.operation = operation
+    link(tree, a, node.inputs[0])
+    if b is not None:
+        node.inputs[1].default_value = b
+    return node.outputs[0]
+
+
 def diffuse_driven_by(tree, color_socket):
     d = tree.nodes.new('ShaderNodeBsdfDiffuse')
     link(tree, color_socket, d.inputs['Color'])
@@ -304,18 +321,11 @@ def group_material():
 def bump_material():
     """Bump of a sine-wave height of the UVs on a diffuse BSDF."""
     mat, t = new_material("Bump family")
-    sep = t.nodes.new('ShaderNodeSeparateXYZ')
-    link(t, t.nodes.new('ShaderNodeTexCoord').outputs['UV'], sep.inputs[0])
-    mul = t.nodes.new('ShaderNodeMath')
-    mul.operation = 'MULTIPLY'
-    mul.inputs[1].default_value = 25.0
-    link(t, sep.outputs['X'], mul.inputs[0])
-    sine = t.nodes.new('ShaderNodeMath')
-    sine.operation = 'SINE'
-    link(t, mul.outputs[0], sine.inputs[0])
+    u, _ = uv_lanes(t)
+    sine = math_node(t, 'SINE', math_node(t, 'MULTIPLY', u, 25.0))
     bump = t.nodes.new('ShaderNodeBump')
     bump.inputs['Distance'].default_value = 0.02
-    link(t, sine.outputs[0], bump.inputs['Height'])
+    link(t, sine, bump.inputs['Height'])
     rgb = t.nodes.new('ShaderNodeRGB')
     rgb.outputs[0].default_value = (0.8, 0.8, 0.8, 1)
     d = diffuse_driven_by(t, rgb.outputs[0])
@@ -326,14 +336,10 @@ def bump_material():
 def normal_map_material():
     """A tangent-space Normal Map whose colour tilts with the UVs."""
     mat, t = new_material("Normal map family")
-    sep = t.nodes.new('ShaderNodeSeparateXYZ')
-    link(t, t.nodes.new('ShaderNodeTexCoord').outputs['UV'], sep.inputs[0])
-    wave = t.nodes.new('ShaderNodeMath')
-    wave.operation = 'PINGPONG'
-    wave.inputs[1].default_value = 0.5
-    link(t, sep.outputs['X'], wave.inputs[0])
+    u, _ = uv_lanes(t)
+    wave = math_node(t, 'PINGPONG', u, 0.5)
     comb = t.nodes.new('ShaderNodeCombineColor')
-    link(t, wave.outputs[0], comb.inputs[0])
+    link(t, wave, comb.inputs[0])
     comb.inputs[1].default_value = 0.5
     comb.inputs[2].default_value = 0.9
     nmap = t.nodes.new('ShaderNodeNormalMap')
