@@ -421,15 +421,14 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
 
 def test_principled_layers_are_lobes_top_to_bottom(scene, export):
     mat = principled("Layered", Roughness=0.25, Coat_Weight=0.5, Coat_Roughness=0.1,
-                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2,
-                     Sheen_Roughness=0.4, Sheen_Tint=(0.5, 0.6, 0.7, 1))
+                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2)
     m, warnings = export_material(export, mat)
-    assert warnings == []
-    assert [lobe.kind for lobe in m.lobes] == ['coat', 'sheen', 'plastic']
-    coat, sheen, plastic = m.lobes
+    assert warnings == ["material 'Layered': Principled BSDF 'Principled BSDF' input 'Sheen "
+                        "Weight' = 0.2 is not supported; rendered without sheen"]
+    assert [lobe.kind for lobe in m.lobes] == ['coat', 'plastic']
+    coat, plastic = m.lobes
     assert (coat.weight, coat.roughness, coat.ior) == pytest.approx((0.5, 0.1, 1.6))
     assert coat.color == pytest.approx((0.9, 0.8, 0.7))
-    assert (sheen.weight, sheen.roughness) == pytest.approx((0.2, 0.4))
     assert plastic.multiscatter          # the default distribution is Multiscatter GGX
 
 
@@ -438,7 +437,7 @@ def test_principled_alpha_adds_a_transparent_lobe(scene, export):
                      Emission_Strength=2.0)
     m, warnings = export_material(export, mat)
     assert warnings == []
-    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('plastic', 0.25), ('transparent', 0.75)]
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('transparent', 0.75), ('plastic', 0.25)]
     assert m.emission == pytest.approx((0.5, 0.5, 0.5))
 
 
@@ -459,6 +458,41 @@ def test_unsupported_value_node_warns_and_is_zero(scene, export):
     assert [lobe.kind for lobe in m.lobes] == ['plastic']      # metallic 0
     assert warnings == [f"material 'Odd input': node '{odd.name}' of type ShaderNodeWireframe "
                         "is not supported; its outputs are used as 0"]
+
+
+def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
+    mat = principled("Layered", Roughness=0.3, Alpha=0.75, Coat_Weight=0.5, Coat_IOR=1.6,
+                     Coat_Roughness=0.1, Coat_Tint=(0.9, 0.8, 0.7, 1), Diffuse_Roughness=0.4)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['transparent', 'coat', 'plastic']
+    transparent, coat, plastic = m.lobes
+    assert transparent.weight == pytest.approx(0.25)
+    assert coat.weight == pytest.approx(0.375) and coat.ior == pytest.approx(1.6)
+    assert coat.roughness == pytest.approx(0.1) and coat.color == pytest.approx((0.9, 0.8, 0.7))
+    assert plastic.weight == pytest.approx(0.75) and plastic.diffuse_roughness == pytest.approx(0.4)
+    assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
+
+
+def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
+    mat = principled("Layered", Roughness=0.3, Alpha=0.75, Coat_Weight=0.5, Coat_IOR=1.6,
+                     Coat_Roughness=0.1, Coat_Tint=(0.9, 0.8, 0.7, 1), Diffuse_Roughness=0.4)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['transparent', 'coat', 'plastic']
+    transparent, coat, plastic = m.lobes
+    assert transparent.weight == pytest.approx(0.25)
+    assert coat.weight == pytest.approx(0.375) and coat.ior == pytest.approx(1.6)
+    assert coat.roughness == pytest.approx(0.1) and coat.color == pytest.approx((0.9, 0.8, 0.7))
+    assert plastic.weight == pytest.approx(0.75) and plastic.diffuse_roughness == pytest.approx(0.4)
+    assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
+
+
+def test_translucent_and_transparent(scene, export):
+    mat, _ = shader_material("Thin", 'ShaderNodeBsdfTranslucent', Color=(0.1, 0.2, 0.3, 1))
+    m, warnings = export_material(export, mat)
+    assert warnings == [] and [lobe.kind for lobe in m.lobes] == ['translucent']
+    assert m.lobes[0].color == pytest.approx((0.1, 0.2, 0.3))
 
 
 def test_unknown_shader_node_is_grey_diffuse(scene, export):
@@ -596,10 +630,29 @@ def test_camera_transform_resolution_and_clipping(scene, export):
     assert (c.clip_start, c.clip_end) == pytest.approx((0.5, 250.0))
 
 
-def test_orthographic_camera_is_an_error(scene, export):
-    add_camera("Flat").data.type = 'ORTHO'
-    with pytest.raises(SceneError, match="camera 'Flat'"):
+def test_unsupported_panorama_is_an_error(scene, export):
+    cam = add_camera("Cube").data
+    cam.type, cam.panorama_type = 'PANO', 'EQUIANGULAR_CUBEMAP_FACE'
+    with pytest.raises(SceneError, match="camera 'Cube': the equiangular cubemap face panorama"):
         export()
+
+
+def test_orthographic_camera_and_depth_of_field(scene, export):
+    ob = add_camera("Flat")
+    cam = ob.data
+    cam.type, cam.ortho_scale = 'ORTHO', 4.0
+    scene.render.resolution_x, scene.render.resolution_y = 200, 100
+    c = export().camera
+    assert c.projection == 'ORTHOGRAPHIC' and (c.half_width, c.half_height) == pytest.approx((2, 1))
+    cam.dof.use_dof, cam.dof.aperture_fstop = True, 2.0
+    target = add_mesh("Target")
+    target.location = (0, 0, -7)         # the camera looks along -Z from the origin
+    cam.dof.focus_object = target
+    c = export().camera
+    assert c.aperture_radius == pytest.approx(1 / 4) and c.focus_distance == pytest.approx(7)
+    cam.type = 'PERSP'
+    c = export().camera                  # Cycles: focal length in metres / (2 f-stop)
+    assert c.aperture_radius == pytest.approx(0.050 / 4)
 
 
 def test_no_camera_is_reported_by_validate(scene):

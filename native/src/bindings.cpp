@@ -8,12 +8,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "bsdf_bindings.h"
 #include "material_bindings.h"
+#include "camera_bindings.h"
+#include "world_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
 #include "path_tracer.h"
 #include "scene.h"
-#include "shading_program.h"
 #include "texture_bindings.h"
 
 namespace nb = nanobind;
@@ -34,23 +36,22 @@ void require_size(const In<T>& a, size_t n, const char* what) {
 struct PyScene {
     Scene scene;
     In<float> positions, normals;
+    nb::object world_texture;  // an ImageTexture or None; the environment borrows it
     In<int32_t> triangles, material_ids;
-
     In<float> uvs;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> uvs_, std::vector<MaterialDesc> materials,
-            In<float> lights, In<float> light_powers, In<float> camera, int width, int height,
-            In<float> world, int max_bounces, float filter_width, bool splat_filter)
-        : positions(positions_), normals(normals_), triangles(triangles_), material_ids(material_ids_),
-          uvs(uvs_) {
+            In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
+            nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
+            bool splat_filter)
+        : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
+          material_ids(material_ids_), uvs(uvs_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
         if (uvs.size() != 0) require_size(uvs, 6 * T, "uvs");
-        require_size(camera, 16, "camera");
-        require_size(world, 3, "world");
         if (lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
         size_t num_lights = lights.size() / kLightRecord;
@@ -64,27 +65,18 @@ struct PyScene {
         for (size_t i = 0; i < T; ++i)
             if (material_ids.data()[i] < 0 || size_t(material_ids.data()[i]) >= num_materials)
                 throw std::invalid_argument("a triangle indexes a material that does not exist");
-        if (width <= 0 || height <= 0) throw std::invalid_argument("the resolution is empty");
+        camera.validate();
         scene.positions = positions.data();
         scene.triangles = tri;
         scene.normals = normals.data();
         scene.material_ids = material_ids.data();
         scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.num_triangles = int(T);
-        const float* c = camera.data();
-        Camera& cam = scene.camera;
-        cam.position = load3(c);
-        cam.right = load3(c + 3);
-        cam.up = load3(c + 6);
-        cam.back = load3(c + 9);
-        cam.half_width = c[12];
-        cam.half_height = c[13];
-        cam.shift_x = c[14];
-        cam.shift_y = c[15];
-        cam.width = width;
-        cam.height = height;
-        scene.world = load3(world.data());
+        scene.camera = camera;
+        const ImageTexture* map = world_texture.is_none() ? nullptr : &nb::cast<const ImageTexture&>(world_texture);
+        scene.environment = Environment(world, map);
         scene.max_bounces = max_bounces;
+        scene.scene_radius = scene_radius;
         if (!(filter_width > 0.f && filter_width <= PixelFilter::kMaxWidth))
             throw std::invalid_argument("filter_width must lie in (0, 10] pixels, got " +
                                         std::to_string(filter_width));
@@ -132,6 +124,8 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
 
 NB_MODULE(_core, m) {
     m.doc() = "Tempera's native core: scene, path evaluation and integrators.";
+    bind_camera(m);
+    bind_world(m);
 
     m.def("check_geometry",
           [](In<float> positions, In<int32_t> triangles,
@@ -160,11 +154,12 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, std::vector<MaterialDesc>,
-                      In<float>, In<float>, In<float>, int, int, In<float>, int, float, bool>(),
+                      In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("uvs"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
-             nb::arg("camera"), nb::arg("width"), nb::arg("height"), nb::arg("world"),
-             nb::arg("max_bounces"), nb::arg("filter_width") = 1.5f, nb::arg("splat_filter") = true)
+             nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
+             nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
+             nb::arg("splat_filter") = true)
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",
@@ -235,6 +230,7 @@ NB_MODULE(_core, m) {
             return d;
         });
 
+    bind_bsdf_probe(m);
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
     bind_textures(m);
 }

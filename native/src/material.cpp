@@ -1,6 +1,7 @@
 #include "material.h"
 
 #include <stdexcept>
+#include <string>
 
 #include "bump_correction.h"
 #include "scene.h"
@@ -19,9 +20,10 @@ void for_each_parameter(const LobeDesc& d, F&& f) {
     f(d.specular, 1);
     f(d.anisotropy, 1);
     f(d.rotation, 1);
+    f(d.diffuse_roughness, 1);
 }
 
-bool is_diffuse_like(LobeKind kind) {
+bool is_diffuse_like(LobeKind kind) {  // the closures Cycles does not lift the normal of
     return kind == LobeKind::Diffuse || kind == LobeKind::Plastic || kind == LobeKind::Translucent ||
            kind == LobeKind::Sheen;
 }
@@ -33,21 +35,24 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& l) {
     Vec3 c = load3(regs + d.color) * weight;
     l.kind = d.kind;
     l.color = {std::max(c.x, 0.f), std::max(c.y, 0.f), std::max(c.z, 0.f)};
-    if (!(weight > 0.f) || is_black(l.color) || !is_finite(l.color)) return false;
+    // A coat is a layer: black tint or not, it still reflects.
+    if (!(weight > 0.f) || !is_finite(l.color) || (d.kind != LobeKind::Coat && is_black(l.color)))
+        return false;
+    l.weight = weight;
     l.roughness = clamp01(regs[d.roughness]);
     l.alpha = l.roughness * l.roughness;  // Cycles: alpha = clamp(roughness, 0, 1)^2
-    l.ior = regs[d.ior];
+    l.ior = regs[d.ior] > 0.f ? regs[d.ior] : 1.f;
     l.tint = load3(regs + d.tint);
-    l.specular = regs[d.specular];
-    l.anisotropy = regs[d.anisotropy];
+    l.specular = std::max(regs[d.specular], 0.f);
+    l.anisotropy = std::min(std::max(regs[d.anisotropy], -0.99f), 0.99f);
     l.rotation = regs[d.rotation];
     l.multiscatter = d.multiscatter;
+    l.diffuse_roughness = clamp01(regs[d.diffuse_roughness]);
     float albedo = luminance(l.color);
     // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
-    if (l.kind == LobeKind::Plastic) albedo += 0.04f * l.specular;
-    // Kinds this BSDF does not evaluate are carried without a sampling weight.
-    bool evaluated = int(l.kind) <= int(LobeKind::Plastic);
-    l.select_weight = evaluated ? std::max(albedo, 0.f) : 0.f;
+    if (l.kind == LobeKind::Plastic) albedo += 0.04f * l.specular * l.weight;
+    if (l.kind == LobeKind::Coat) albedo = 0.04f * l.weight;
+    l.select_weight = std::max(albedo, 0.f);
     return true;
 }
 
@@ -60,13 +65,17 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
         if (reg < 0 || reg + width > n)
             throw std::invalid_argument(owner + ": " + what + " register is out of range");
     };
-    if (desc.lobes.size() > size_t(kMaxHitLobes))
-        throw std::invalid_argument(owner + ": more than 16 lobes");
+    int components = 0;
     for (const LobeDesc& d : desc.lobes) {
-        if (int(d.kind) < 0 || int(d.kind) > int(LobeKind::Transparent))
+        if (int(d.kind) < 0 || int(d.kind) >= kNumLobeKinds)
             throw std::invalid_argument(owner + ": unknown lobe kind");
+        components += num_components(d.kind);
         for_each_parameter(d, [&](int reg, int width) { check(reg, width, "a lobe parameter"); });
     }
+    if (components > kMaxComponents || desc.lobes.size() > size_t(kMaxHitLobes))
+        throw std::invalid_argument(owner + " has more BSDF lobes than the core supports (" +
+                                    std::to_string(kMaxComponents) +
+                                    " components); simplify its Mix/Add shaders");
     check(desc.emission, 3, "the emission");
     if (desc.normal >= 0) check(desc.normal, 3, "the normal");
     if (desc.tangent >= 0) check(desc.tangent, 3, "the tangent");
@@ -101,7 +110,6 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     for (const LobeDesc& d : desc.lobes) {
         Lobe l;
         if (!make_lobe(d, program.registers.data(), l)) continue;  // model only what is needed
-        if (!(l.ior > 0.f)) throw std::invalid_argument(owner + ": a lobe has an IOR that is not positive");
         lobes.push_back(l);
         m.has_smooth_lobe |= is_smooth(l);
     }
@@ -117,7 +125,6 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     int count = 0;
     for (const LobeDesc& d : m.hit_lobes) {
         if (!make_lobe(d, regs, out[count])) continue;
-        out[count].ior = std::max(out[count].ior, 1e-5f);  // Cycles' clamp of a per-hit IOR
         ++count;
     }
     // Programs work facing wo, as Cycles does; the BSDF takes the hit's own orientation.
@@ -135,7 +142,6 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
         }
     }
     if (m.tangent >= 0) tangent = load3(regs + m.tangent);
-    else tangent = sp.dpdu;
     return count;
 }
 

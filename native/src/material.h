@@ -20,7 +20,7 @@ struct Scene;
 struct LobeDesc {
     LobeKind kind = LobeKind::Diffuse;
     int color = 0, weight = 0, roughness = 0, ior = 0, tint = 0, specular = 0;
-    int anisotropy = 0, rotation = 0;
+    int anisotropy = 0, rotation = 0, diffuse_roughness = 0;
     bool multiscatter = false;
 };
 
@@ -33,7 +33,7 @@ struct MaterialDesc {
     int tangent = -1;             // vec3 register of the anisotropy tangent, or -1
 };
 
-constexpr int kMaxHitLobes = 16;
+constexpr int kMaxHitLobes = kMaxComponents;  // per-hit lobes (never more than components)
 
 struct Material {
     Vec3 emission;       // two-sided radiance
@@ -56,7 +56,7 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& out);
 
 // The lobes of a per-hit material at sp, into out (kMaxHitLobes); returns their number.
 // `normal` receives the shading normal (in the hit's own orientation) and `tangent` the
-// anisotropy tangent.
+// anisotropy tangent, when the material links one (it is left as it is otherwise).
 int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lobe* out,
                       Vec3& normal, Vec3& tangent);
 

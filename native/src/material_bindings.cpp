@@ -119,6 +119,7 @@ void bind_materials(nb::module_& m) {
         .def_rw("specular", &LobeDesc::specular)
         .def_rw("anisotropy", &LobeDesc::anisotropy)
         .def_rw("rotation", &LobeDesc::rotation)
+        .def_rw("diffuse_roughness", &LobeDesc::diffuse_roughness)
         .def_rw("multiscatter", &LobeDesc::multiscatter);
 
     nb::class_<MaterialDesc>(m, "MaterialDesc")

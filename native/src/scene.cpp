@@ -1,6 +1,9 @@
 #include "scene.h"
 
 #include <stdexcept>
+#include <string>
+
+#include "albedo_tables.h"
 
 namespace tempera {
 
@@ -42,7 +45,16 @@ void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_r
                   int num_lamps, const float* light_powers) {
     lobes.clear();
     materials.clear();
-    for (MaterialDesc& desc : material_descs) materials.push_back(build_material(std::move(desc), lobes));
+    bool needs_reflection_tables = false, needs_glass_tables = false;
+    for (MaterialDesc& desc : material_descs) {
+        for (const LobeDesc& d : desc.lobes) {
+            needs_reflection_tables |= d.kind == LobeKind::Plastic || d.kind == LobeKind::Coat ||
+                                       (d.multiscatter && d.kind != LobeKind::Glass);
+            needs_glass_tables |= d.multiscatter && d.kind == LobeKind::Glass;
+        }
+        materials.push_back(build_material(std::move(desc), lobes));
+    }
+    albedo::prepare(needs_reflection_tables, needs_glass_tables);
     lamps.clear();
     std::vector<double> power;
     for (int i = 0; i < num_lamps; ++i) {
@@ -65,6 +77,13 @@ void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_r
         emitter_triangles.push_back(t);
         emitter_area.push_back(area);
         power.push_back(double(lum) * area * 2.0 * kPi);
+    }
+    // The environment map's power, for selection only: its radiance integrated over the
+    // sphere, through the disk that the scene's bounding sphere shows it.
+    environment_is_light = environment.sampled() && environment.visible(kWorldVisibleBounce);
+    if (environment_is_light) {
+        double radius = std::max(double(scene_radius), 1e-3);
+        power.push_back(double(kPi) * radius * radius * environment.luminance_integral());
     }
     double total = 0;
     for (double p : power) total += p;

@@ -12,10 +12,16 @@ The films carry their derivative with respect to b, and every large-step proposa
 more uniform sample of I, so images are corrected to b pooled from all workers' bootstrap
 and large-step samples (src/splat_film.h): that error keeps shrinking as the render runs.
 
-Defaults (issue 5 tunes them from measurements):
-- levels = 4 with a geometric ladder eps_k = b * eps_ratio^(k-1), eps_ratio = 4: eps = b*(0, 1, 4, 16).
-  Level 1 puts half its mass on the uniform part, level 3 about 94%: the top level
-  explores almost uniformly, and the constant ratio keeps adjacent levels' overlaps alike.
+Defaults (issue 5 tuned the ladder, issue 11 the independent level and the pilot, from
+bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
+- levels = 4 with a geometric ladder eps_k = b * eps_ratio^(k-1), eps_ratio = 4, whose top
+  level is the independent one (independent_level): eps = b*(0, 1, 4, inf). At 5 s it beat
+  the all-Metropolis ladder b*(0, 1, 4, 16) on cornell_area, caustic, indirect_door and
+  glossy_interreflection (not on veach-mis).
+- a pilot of 4 rounds (adapt_rounds) places the two middle levels at equal swap rejection;
+  step sizes are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
+  the independent level takes one path per ladder step (independent_share = 0: shares of
+  0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.
@@ -29,19 +35,35 @@ from . import _core
 from .scene_data import SceneError
 
 MLT_ALGORITHMS = ("pssmlt", "remlt")
+MAX_CHAINS = _core.MAX_CHAINS
+MAX_ADAPT_ROUNDS = 20
+# The pilot that places the levels (adapt_rounds > 0): rounds of doubling length whose
+# total is about PILOT_SHARE of a sample budget (PILOT_ROUND_FOR_TIME generations in the
+# first round with a time budget: 1 + 2 + 4 + 8 generations for 4 rounds, about 60000 paths
+# per worker at 4096 chains, a tenth of a second). Its splats are discarded.
+PILOT_SHARE = 0.05
+PILOT_ROUND_FOR_TIME = 1
 COMBINE = ("mis", "level0")
 
 
-def eps_ladder(levels: int, eps_ratio: float, eps=None) -> np.ndarray:
+def eps_ladder(levels: int, eps_ratio: float, eps=None, independent: bool = False) -> np.ndarray:
     """eps_k / b for k = 0..levels-1; eps_0 = 0.
 
-    eps: explicit values for levels 1..K-1 (or all K values, the first being 0).
-    Otherwise geometric: eps_k = eps_ratio^(k-1) for k >= 1.
+    eps: explicit values for levels 1..K-1 (or all K values, the first being 0); inf as the
+    last is the independent level. Otherwise geometric: eps_k = eps_ratio^(k-1) for k >= 1,
+    and with `independent` the last level is eps = inf instead (one level: that level alone).
     """
+    if independent and eps is None:
+        base = eps_ladder(levels, eps_ratio)
+        base[-1] = np.inf
+        return base
     if levels < 1:
         raise SceneError(f"levels must be at least 1, got {levels}")
     if eps is not None:
         values = [float(v) for v in eps]
+        if levels == 1 and values == [np.inf]:
+            # The independent level alone: the path tracer's estimator, run by the chains.
+            return np.array([np.inf])
         if len(values) == levels and values and values[0] == 0.0:
             values = values[1:]
         if len(values) != levels - 1:
@@ -52,8 +74,10 @@ def eps_ladder(levels: int, eps_ratio: float, eps=None) -> np.ndarray:
             raise SceneError(f"eps ratio must be positive and finite, got {eps_ratio}")
         ladder = [0.0] + [float(eps_ratio) ** (k - 1) for k in range(1, levels)]
     arr = np.asarray(ladder, np.float64)
-    if not np.isfinite(arr).all() or (arr[1:] <= 0).any():
-        raise SceneError(f"eps values must be positive and finite, got {ladder[1:]}")
+    if np.isnan(arr).any() or (arr[1:] <= 0).any():
+        raise SceneError(f"eps values must be positive, got {ladder[1:]}")
+    if np.isinf(arr[:-1]).any():
+        raise SceneError(f"only the last (hottest) eps may be infinite (the independent level), got {ladder[1:]}")
     if (np.diff(arr) < 0).any():
         raise SceneError(f"eps values must not decrease with the level, got {ladder[1:]}")
     return arr
@@ -70,18 +94,27 @@ def validate(settings) -> None:
         raise SceneError(f"mutation sizes need 0 < s1 <= s2 <= 0.5, got s1={s.s1}, s2={s.s2}")
     if s.exchange_interval < 0:
         raise SceneError(f"exchange interval must be 0 (never) or positive, got {s.exchange_interval}")
-    if s.chains <= 0:
-        raise SceneError(f"chains must be positive, got {s.chains}")
+    if not (0 < s.chains <= MAX_CHAINS):
+        raise SceneError(f"chains must lie in 1..{MAX_CHAINS} per worker, got {s.chains}")
     if s.bootstrap < 0:
         raise SceneError(f"bootstrap samples must be 0 (10 x chains) or positive, got {s.bootstrap}")
+    if not (0 <= s.adapt_rounds <= MAX_ADAPT_ROUNDS):
+        raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
+    if not (0.0 <= s.target_acceptance < 1.0):
+        raise SceneError(f"target acceptance must lie in [0, 1), got {s.target_acceptance}")
+    if not (0.0 <= s.independent_share < 1.0):
+        raise SceneError(f"independent share must lie in [0, 1), got {s.independent_share}")
     if s.algorithm in MLT_ALGORITHMS:
-        ladder(s)
+        eps = ladder(s)
+        if s.independent_share > 0 and not np.isinf(eps[-1]):
+            raise SceneError("an independent share needs the independent top level "
+                             "(independent_level, or --eps ending in inf)")
 
 
 def ladder(settings) -> np.ndarray:
     if settings.algorithm == "pssmlt":
         return np.zeros(1)  # PSSMLT: the one-level ladder, eps_0 = 0
-    return eps_ladder(settings.levels, settings.eps_ratio, settings.eps)
+    return eps_ladder(settings.levels, settings.eps_ratio, settings.eps, settings.independent_level)
 
 
 # The bootstrap's error in b is a global brightness error that no number of mutations
@@ -94,8 +127,10 @@ BOOTSTRAP_FOR_TIME = 65536
 
 def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
     """(bootstrap samples per worker, mutation proposals over all workers; 0: unlimited)."""
-    floor = 10 * settings.chains
     total = (settings.spp or 0) * pixels
+    if np.isinf(ladder(settings)).all():  # one independent level: no b to estimate
+        return 0, total
+    floor = 10 * settings.chains
     if settings.bootstrap:
         n_boot = max(settings.bootstrap, floor)
     elif total:
@@ -109,26 +144,107 @@ def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
 def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
     eps = ladder(settings)
     n_boot, proposals = budget(settings, pixels, num_workers)
-    return [_core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
+    try:
+        return [_make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot)
+                for w in range(num_workers)]
+    except ValueError as e:  # e.g. chains x max bounces beyond the memory bound
+        raise SceneError(str(e)) from None
+
+
+def pilot_round(settings, proposals: int, num_workers: int) -> int:
+    """Generations in the pilot's first round; the rounds double, so R rounds take
+    (2^R - 1) first rounds."""
+    rounds = settings.adapt_rounds
+    if rounds <= 0 or not proposals:
+        return PILOT_ROUND_FOR_TIME
+    generations = proposals / num_workers / settings.chains
+    return max(1, int(PILOT_SHARE * generations / (2 ** rounds - 1)))
+
+
+def extra_independent(settings, levels: int) -> int:
+    """Extra independent points per ladder step for the independent level's share s of
+    the paths: n_top / (K - 1 + n_top) = s, n_top = 1 + extra."""
+    share = settings.independent_share
+    if share <= 0 or levels < 2:
+        return 0
+    n_top = share * (levels - 1) / (1 - share)
+    return max(0, int(round(n_top)) - 1)
+
+
+def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
+    return _core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
                                 proposals=proposals, eps=eps,
                                 large_step_prob=settings.large_step_prob, s1=settings.s1,
                                 s2=settings.s2, exchange_interval=settings.exchange_interval,
                                 combine=settings.combine, level_images=settings.level_images,
-                                chains=settings.chains, bootstrap=n_boot)
-            for w in range(num_workers)]
+                                chains=settings.chains, bootstrap=n_boot,
+                                adapt_rounds=settings.adapt_rounds,
+                                pilot_round=pilot_round(settings, proposals, num_workers),
+                                target_acceptance=settings.target_acceptance,
+                                extra_independent=extra_independent(settings, len(eps)))
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
-    """b and its standard error from every worker's uniform samples of I (the bootstrap's
-    and the large-step proposals'), and how many there are."""
+    """b from every worker's uniform samples of I (the bootstrap's and the large-step
+    proposals'), its standard error, and how many samples there are.
+
+    The error comes from batch means over independent streams (each worker's samples in
+    kBBatches batches, see ChainPopulation::b_batch_sums), not from the sample variance
+    under an independence assumption alone; with fewer than two batches, the latter."""
     n = sum(int(p["b_samples"]) for p in per_stats)
     if n == 0:
         return 0.0, 0.0, 0
     s = sum(p["b_sum"] for p in per_stats)
-    sq = sum(p["b_sum_sq"] for p in per_stats)
     b = s / n
+    sums = np.concatenate([np.asarray(p.get("b_batch_sums", []), np.float64) for p in per_stats])
+    counts = np.concatenate([np.asarray(p.get("b_batch_counts", []), np.float64) for p in per_stats])
+    keep = counts > 0
+    B = int(keep.sum())
+    if B >= 2 and counts[keep].sum() == n:
+        m = sums[keep] / counts[keep]
+        var = float((counts[keep] ** 2 * (m - b) ** 2).sum()) / n ** 2 * B / (B - 1)
+        return b, float(np.sqrt(var)), n
+    sq = sum(p["b_sum_sq"] for p in per_stats)
     var = max(sq / n - b * b, 0.0)
     return b, (float(np.sqrt(var / (n - 1))) if n > 1 else 0.0), n
+
+
+def b_interval(per_stats, level: float = 0.95) -> tuple[float, float]:
+    """A confidence interval for b that allows for the right-skewed, heavy-tailed path
+    contributions of hard scenes: Hall's (1992) skewness-corrected t, inverted in closed
+    form, around the batch-means standard error. A symmetric interval puts the truth above
+    it far more often than below when the rare bright paths are under-sampled; on a toy
+    with contributions u^-0.6 (measured over 2000 runs of 2560 samples) it covers 86% at a
+    nominal 95%, Hall's 89%, and both reach 95% by 40960 samples."""
+    b, se, n = pooled_b(per_stats)
+    if n < 2 or not se > 0:
+        return b, b
+    s2 = sum(p["b_sum_sq"] for p in per_stats) / n
+    s3 = sum(p.get("b_sum_cube", 0.0) for p in per_stats) / n
+    var = max(s2 - b * b, 0.0)
+    m3 = s3 - 3 * b * s2 + 2 * b ** 3
+    gamma = m3 / var ** 1.5 if var > 0 else 0.0
+    batches = sum(int((np.asarray(p.get("b_batch_counts", [])) > 0).sum()) for p in per_stats)
+    z = student_t_quantile(0.5 + level / 2, max(batches - 1, 1))
+    a = gamma / (3 * np.sqrt(n))
+
+    def inverse(h):  # T with T + aT^2 + a^2 T^3/3 + a/2 = h, i.e. ((1 + aT)^3 - 1)/(3a) = h - a/2
+        if abs(a) < 1e-12:
+            return h - a / 2
+        return (np.cbrt(1 + 3 * a * (h - a / 2)) - 1) / a
+
+    # T = (b - mu) / se: mu = b - se T, over T in [inverse(-z), inverse(z)].
+    return float(b - se * inverse(z)), float(b - se * inverse(-z))
+
+
+def student_t_quantile(p: float, dof: int) -> float:
+    """The p-quantile of Student's t (Cornish-Fisher in 1/dof; within 0.3% for dof >= 8)."""
+    from statistics import NormalDist
+    z = NormalDist().inv_cdf(p)
+    g1 = (z ** 3 + z) / 4
+    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96
+    g3 = (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / 384
+    return z + g1 / dof + g2 / dof ** 2 + g3 / dof ** 3
 
 
 def combined_image(workers, width: int, height: int, refine_b: bool = True) -> tuple[np.ndarray, float]:
@@ -161,7 +277,9 @@ def level_images(workers, width: int, height: int) -> np.ndarray | None:
             return None
         if p["b"] > 0:  # each level's estimate is linear in c_k = b + eps_k: exact
             eps = np.asarray(p["eps"], np.float64)
-            levels *= ((b_star + eps) / (p["b"] + eps))[:, None, None, None]
+            with np.errstate(invalid="ignore"):  # the independent level: c = infinity, factor 1
+                factor = np.where(np.isinf(eps), 1.0, (b_star + eps) / (p["b"] + eps))
+            levels *= factor[:, None, None, None]
         total = levels if total is None else total + levels
         steps += w.steps_per_level
     if total is None:
@@ -182,8 +300,9 @@ def progress(workers) -> float:
     return float(min(fractions)) if fractions else 0.0
 
 
-def stats(workers, elapsed: float) -> dict:
-    """Metropolis statistics merged over workers; see the native population_stats."""
+def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
+    """Metropolis statistics merged over workers; see the native population_stats.
+    s2: the settings' largest small step, for the per-level step sizes."""
     per = [w.stats() for w in workers]
     K = per[0]["levels"]
     elapsed = max(elapsed, 1e-9)
@@ -203,6 +322,7 @@ def stats(workers, elapsed: float) -> dict:
     attempts, accepts = per_pair("swap_attempts"), per_pair("swap_accepts")
     # b as the images use it: pooled over all uniform samples; and the bootstraps' alone.
     b, b_stderr, b_samples = pooled_b(per)
+    b_lo, b_hi = b_interval(per)
     n_boot = np.array([p["bootstrap_samples"] for p in per], np.float64)
     bs = np.array([p["b"] for p in per])
     se = np.array([p["b_stderr"] for p in per])
@@ -219,6 +339,7 @@ def stats(workers, elapsed: float) -> dict:
         "eps_over_b": [float(e) / p0 if (p0 := per[0]["b"]) else 0.0 for e in per[0]["eps"]],
         "b": b,
         "b_stderr": b_stderr,
+        "b_interval95": [b_lo, b_hi],
         "b_samples": b_samples,
         "b_bootstrap": b_boot,
         "b_bootstrap_stderr": b_boot_err,
@@ -233,6 +354,16 @@ def stats(workers, elapsed: float) -> dict:
         "effective_samples": [None if not np.isfinite(e) else float(e)
                               for e in per_level("effective_samples")],
         "rejected_proposals": total("rejected_proposals"),
+        "independent_level": bool(per[0]["independent_level"]),
+        # Lambda from the frozen ladder's mean swap acceptance probabilities, and ~2 Lambda.
+        "barrier": (lam := float(sum(1 - p / a if a else 0.0 for p, a in
+                                     zip(per_pair("swap_accept_probability_sums"), attempts)))),
+        "recommended_levels": max(2, int(np.ceil(2 * lam))) if K > 1 else 1,
+        # Each level's largest small step (s2 times its adapted scale), averaged over workers.
+        "step_size": [float(np.mean([p["step_scale"][k] for p in per])) * s2 for k in range(K)],
+        "tempered_restarts": total("tempered_restarts"),
+        "round_trips_per_second": total("round_trips") / elapsed,
+        "extra_independent_samples": total("extra_independent_samples"),
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }

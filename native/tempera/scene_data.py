@@ -34,6 +34,26 @@ class Camera:
     clip_start: float = 1e-4
     clip_end: float = 1e30
     name: str = "Camera"
+    # 'PERSPECTIVE' | 'ORTHOGRAPHIC' (half_width/half_height then in scene units) |
+    # 'EQUIRECTANGULAR' | 'FISHEYE_EQUIDISTANT' | 'FISHEYE_EQUISOLID' | 'MIRRORBALL'
+    # (the image maps to [0, 1]^2 plus the shift; see native/src/camera.h).
+    projection: str = "PERSPECTIVE"
+    # Depth of field, as Cycles defines it: aperture radius in scene units (0: pinhole),
+    # focus distance along the view axis, polygonal aperture (blades < 3: a disk).
+    aperture_radius: float = 0.0
+    focus_distance: float = 10.0
+    aperture_ratio: float = 1.0
+    blades: int = 0
+    blade_rotation: float = 0.0
+    # Panoramic cameras (radians; the fisheye lens and the fitted sensor in millimetres).
+    longitude_min: float = -np.pi
+    longitude_max: float = np.pi
+    latitude_min: float = -np.pi / 2
+    latitude_max: float = np.pi / 2
+    fisheye_fov: float = np.pi
+    fisheye_lens: float = 10.5
+    sensor_width: float = 36.0
+    sensor_height: float = 24.0
 
 
 @dataclass
@@ -62,22 +82,22 @@ class Light:
 class Lobe:
     """One BSDF lobe of a material; a material's BSDF is the sum of its lobes.
 
+    'coat' and 'sheen' are layers: they scale every lobe listed after them in the same
+    material by the light they leave (Cycles' closure layering), so list them first.
     Each parameter is a number (or RGB tuple), or a tempera.shading.Reg of the material's
     program when the exporter compiled a node graph that computes it.
     """
-    # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic' (Principled dielectric base), and
-    # the layers 'coat' | 'sheen', which scale every lobe listed after them; 'translucent' |
-    # 'transparent'.
-    kind: str
-    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour (the mix weight is separate)
-    roughness: float = 0.0        # Blender roughness; alpha = roughness^2
+    kind: str  # diffuse | glossy | glass | metal | plastic | sheen | coat | translucent | transparent
+    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour / coat tint (the mix weight is separate)
+    roughness: float = 0.0        # Blender roughness; alpha = roughness^2 (diffuse: Oren-Nayar sigma)
     ior: float = 1.5              # glass, plastic, coat
-    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint; plastic: specular tint
+    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint; plastic: specular tint (Principled 'Specular Tint')
     specular: float = 1.0         # plastic: Fresnel scale (2 x Principled 'Specular IOR Level')
-    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader
-    anisotropy: float = 0.0       # glossy, metal, glass, plastic
-    rotation: float = 0.0
-    multiscatter: bool = False    # Multiscatter GGX energy compensation
+    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader; coat: its weight
+    multiscatter: bool = False    # glossy, metal, glass, plastic: Multiscatter GGX energy compensation
+    anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
+    rotation: float = 0.0         # of the anisotropy tangent, in turns
+    diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
 
 
 @dataclass
@@ -91,6 +111,27 @@ class Material:
 
 
 @dataclass
+class World:
+    """The background: a constant radiance, or an environment map (Cycles' Environment
+    Texture), whose radiance in direction d is texel(project(to_texture @ (d, 1))) x strength."""
+    color: tuple = (0.0, 0.0, 0.0)        # constant radiance, used when texture is None
+    texture: object = None                # the map: a tempera._core.ImageTexture, or None
+    strength: tuple = (1.0, 1.0, 1.0)     # multiplies the map's texels
+    projection: str = "EQUIRECTANGULAR"   # | 'MIRRORBALL'
+    interpolation: str = "Linear"         # Blender's: 'Linear' | 'Closest' | 'Cubic' | 'Smart'
+    to_texture: np.ndarray = field(default_factory=lambda: np.eye(3, 4))  # (3, 4) affine
+    # Cycles' ray visibility of the world.
+    visible_camera: bool = True
+    visible_diffuse: bool = True
+    visible_glossy: bool = True
+    visible_transmission: bool = True
+    name: str = "World"
+
+    def is_black(self) -> bool:
+        return self.texture is None and not any(c > 0 for c in self.color)
+
+
+@dataclass
 class SceneData:
     positions: np.ndarray                     # (V, 3) float32, world space
     triangles: np.ndarray                     # (T, 3) int32 into positions
@@ -99,7 +140,7 @@ class SceneData:
     materials: list                           # [Material]
     camera: Camera | None
     lights: list = field(default_factory=list)  # [Light]
-    world: tuple = (0.0, 0.0, 0.0)            # constant background radiance
+    world: World | tuple = (0.0, 0.0, 0.0)    # a World, or a constant background radiance
     uvs: np.ndarray | None = None             # (T, 3, 2) float32, optional
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
@@ -129,6 +170,12 @@ class SceneData:
         if not (0.0 < self.filter_width <= 10.0):
             raise SceneError(f"the pixel filter width must lie in (0, 10] pixels "
                              f"(Cycles' Film > Pixel Filter), got {self.filter_width}")
+        if not (0 <= cam.clip_start < cam.clip_end):
+            raise SceneError(f"camera '{cam.name}': clip end ({cam.clip_end}) must lie beyond "
+                             f"clip start ({cam.clip_start})")
+        if cam.aperture_radius > 0 and not (cam.focus_distance > 0 and cam.aperture_ratio > 0):
+            raise SceneError(f"camera '{cam.name}': depth of field needs a positive focus "
+                             f"distance and aperture ratio")
         self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
         self.triangles = np.ascontiguousarray(self.triangles, np.int32).reshape(-1, 3)
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)
@@ -168,8 +215,14 @@ class SceneData:
             if not (np.isfinite(light.to_world).all() and np.isfinite(light.energy)
                     and np.isfinite(light.color).all()):
                 raise SceneError(f"light '{light.name}' has a value that is NaN or infinite")
-        if not np.isfinite(self.world).all():
-            raise SceneError("the world colour or strength is NaN or infinite")
+        if not isinstance(self.world, World):
+            self.world = World(color=tuple(float(c) for c in self.world))
+        w = self.world
+        if not (np.isfinite(w.color).all() and np.isfinite(w.strength).all()
+                and np.isfinite(w.to_texture).all()):
+            raise SceneError(f"world '{w.name}': a colour, strength or mapping value is NaN or infinite")
+        if w.texture is not None and not hasattr(w.texture, "lookup"):
+            raise SceneError(f"world '{w.name}': the environment map is not an ImageTexture")
 
     def _drop_triangles(self, drop: np.ndarray) -> None:
         keep = ~drop

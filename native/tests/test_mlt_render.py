@@ -150,7 +150,7 @@ def test_k1_remlt_equals_pssmlt_to_the_bit(plane):
     for seed in (0, 1):
         p, ps, _ = render(plane, algorithm="pssmlt", seed=seed, threads=2)
         r, rs, _ = render(plane, algorithm="remlt", levels=1, seed=seed, threads=2,
-                          exchange_interval=3, eps_ratio=10.0)
+                          exchange_interval=3, eps_ratio=10.0, independent_level=False)
         assert np.array_equal(p, r)
         assert ps["acceptance"] == rs["acceptance"]
 
@@ -184,7 +184,8 @@ def test_paths_that_overflow_float32_are_rejected_and_counted(algorithm):
 # -- the renderer API ---------------------------------------------------------------------
 
 def test_stats_report_the_metropolis_rates(plane):
-    img, s, r = render(plane, algorithm="remlt", levels=3, seed=1, chains=300, threads=2)
+    img, s, r = render(plane, algorithm="remlt", levels=3, seed=1, chains=300, threads=2,
+                       independent_level=False, adapt_rounds=0)  # the geometric ladder as given
     K = 3
     for key in ("acceptance", "effective_samples", "large_steps"):
         assert len(s[key]) == K
@@ -261,8 +262,12 @@ def test_pssmlt_image_mean_is_the_refined_b(plane):
     # (With the one-pixel filter: a splat near the edge puts part of its mass outside.)
     img, s, _ = render(plane, algorithm="pssmlt", seed=4, threads=2, pixel_filter="importance")
     assert s["b_samples"] > s["bootstrap_samples"]  # the large steps added samples
-    assert img.mean() == pytest.approx(s["b"], rel=1e-9)
-    assert s["b_stderr"] < s["b_bootstrap_stderr"]
+    # The snapshot is float32: its pixels are rounded to about 3e-8 each.
+    assert img.mean() == pytest.approx(s["b"], rel=1e-7)
+    # The refined error shrinks with the sample count (the batch-means estimate of it, over
+    # 32 batches, is itself uncertain by about 13%).
+    shrink = math.sqrt(s["bootstrap_samples"] / s["b_samples"])
+    assert 0.6 * shrink < s["b_stderr"] / s["b_bootstrap_stderr"] < 1.4 * shrink
 
 
 def test_refining_b_shrinks_the_brightness_error(plane):

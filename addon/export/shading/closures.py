@@ -74,6 +74,11 @@ class ClosureCompiler:
             return self.v.vmath('MULTIPLY', color, self.v.convert(strength, 'VALUE', 'RGBA'))
         return tuple(c * strength for c in color)
 
+    def _no_tangent(self, node, context, name, value):
+        if isinstance(value, Reg) or value != 0.0:
+            self.warn(f"{node.bl_label} {where(node, context)} input '{name}' needs a tangent "
+                      f"(link the Tangent input); rendered isotropic, as Cycles does without one")
+
     def _distribution(self, node, context, roughness):
         """Multiscatter GGX as the lobe's flag; other distributions render as GGX."""
         distribution = node.distribution
@@ -118,6 +123,10 @@ class ClosureCompiler:
     def glossy(self, node, context):
         self._normal(node, context)
         roughness = self._in(node, 'Roughness', context)
+        if self.v.linked(node.inputs['Tangent'], context):
+            self.v.tangent = self._in(node, 'Tangent', context)
+        else:
+            self._no_tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
         return Closure([Lobe('glossy', color=self._in(node, 'Color', context), roughness=roughness,
                              anisotropy=self._in(node, 'Anisotropy', context),
                              rotation=self._in(node, 'Rotation', context),
@@ -148,11 +157,6 @@ class ClosureCompiler:
 
     def transparent(self, node, context):
         return Closure([Lobe('transparent', color=self._in(node, 'Color', context))])
-
-    def sheen(self, node, context):
-        self._normal(node, context)
-        return Closure([Lobe('sheen', color=self._in(node, 'Color', context),
-                             roughness=self._in(node, 'Roughness', context))])
 
     def subsurface(self, node, context):
         self.warn(f"Subsurface Scattering {where(node, context)} is approximated by a diffuse "
@@ -194,7 +198,7 @@ class ClosureCompiler:
                 ('Subsurface Weight', 0.0, "approximated by the diffuse base (no light travels "
                                           "under the surface)"),
                 ('Thin Film Thickness', 0.0, "rendered without thin film"),
-                ('Diffuse Roughness', 0.0, "the diffuse base is Lambertian")):
+                ('Sheen Weight', 0.0, "rendered without sheen")):
             value = get(key)
             if isinstance(value, Reg) or value != neutral:
                 shown = "linked" if isinstance(value, Reg) else f"= {value:g}"
@@ -210,24 +214,30 @@ class ClosureCompiler:
         anisotropy, rotation = get('Anisotropic'), get('Anisotropic Rotation')
         if v.linked(node.inputs['Tangent'], context):
             v.tangent = get('Tangent')
+        else:
+            self._no_tangent(node, context, 'Anisotropic', anisotropy)
         dielectric = v.math('SUBTRACT', 1.0, metallic)
         shared = dict(roughness=roughness, anisotropy=anisotropy, rotation=rotation,
                       multiscatter=multiscatter)
+        coat = get('Coat Weight')
+        coat = max(coat, 0.0) if not isinstance(coat, Reg) else v.math('MAXIMUM', coat, 0.0)
         lobes = [
             Lobe('coat', color=get('Coat Tint'), roughness=get('Coat Roughness'),
-                 ior=get('Coat IOR'), weight=v.clamp01(get('Coat Weight'))),
-            Lobe('sheen', color=get('Sheen Tint'), roughness=get('Sheen Roughness'),
-                 weight=get('Sheen Weight')),
+                 ior=get('Coat IOR'), weight=coat),
             Lobe('metal', color=base, tint=tint, weight=metallic, **shared),
             Lobe('glass', color=base, ior=ior, weight=v.math('MULTIPLY', dielectric, transmission),
                  **shared),
             Lobe('plastic', color=base, ior=ior, tint=tint,
                  specular=v.math('MULTIPLY', 2.0, get('Specular IOR Level')),
+                 diffuse_roughness=get('Diffuse Roughness'),
                  weight=v.math('MULTIPLY', dielectric, v.math('SUBTRACT', 1.0, transmission)),
                  **shared),
         ]
         closure = Closure([lobe for lobe in lobes if not _is_zero(lobe.weight)],
                           self._emission(node, context, 'Emission Color', 'Emission Strength'))
+        if not _is_zero(coat) and closure.emission != BLACK:
+            self.warn(f"Principled BSDF {where(node, context)}: emission under a coat is not "
+                      f"attenuated by it (Cycles attenuates it); rendered unattenuated")
         alpha = v.clamp01(get('Alpha'))
         if isinstance(alpha, Reg) or alpha < 1.0:
             # Cycles: a transparent closure of weight 1 - alpha, and alpha times the rest.
@@ -236,9 +246,10 @@ class ClosureCompiler:
                 self.warn(f"Principled BSDF {where(node, context)}: its emission is scaled by "
                           f"an Alpha that varies over the surface; used the typed-in Alpha")
                 emission_alpha = min(max(float(node.inputs['Alpha'].default_value), 0.0), 1.0)
-            closure = self.added(self.scaled(closure, alpha, emission_alpha),
-                                 Closure([Lobe('transparent', color=(1.0, 1.0, 1.0),
-                                               weight=v.math('SUBTRACT', 1.0, alpha))]))
+            # Cycles' order, top to bottom: alpha's pass-through first.
+            closure = self.added(Closure([Lobe('transparent', color=(1.0, 1.0, 1.0),
+                                               weight=v.math('SUBTRACT', 1.0, alpha))]),
+                                 self.scaled(closure, alpha, emission_alpha))
         return closure
 
 
@@ -249,7 +260,6 @@ HANDLERS = {
     'BSDF_REFRACTION': ClosureCompiler.refraction,
     'BSDF_TRANSLUCENT': ClosureCompiler.translucent,
     'BSDF_TRANSPARENT': ClosureCompiler.transparent,
-    'BSDF_SHEEN': ClosureCompiler.sheen,
     'SUBSURFACE_SCATTERING': ClosureCompiler.subsurface,
     'HOLDOUT': ClosureCompiler.holdout,
     'BSDF_PRINCIPLED': ClosureCompiler.principled,
