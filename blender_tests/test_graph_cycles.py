@@ -474,11 +474,12 @@ def target_scene():
     return sc
 
 
-# Measured on this branch: 0.9871, 0.9856, 0.9829 of Cycles (R, G, B), no warnings. The
-# graph's parts match Cycles on their own (image_material, group_material, bump_material);
-# what is left is the Principled BSDF's lobes (the dielectric base's albedo-scaling
-# approximation, no multiscatter GGX yet): the BSDF work of issue 8.
-@pytest.mark.xfail(reason="the Principled BSDF's lobes are 1-4% dark (BSDF work pending)")
+# Measured with the bsdf branch merged: 0.9957, 0.9937, 0.9899 of Cycles (R, G, B), no
+# warnings (0.987, 0.986, 0.983 before it). The graph's parts match Cycles on their own
+# (image_material, group_material, bump_material); the rest is the Principled BSDF's lobes
+# and Cycles' bump map correction, which lifts the specular part of a bumped Principled
+# normal (the core has one normal per hit and lifts it only for all-specular materials).
+@pytest.mark.xfail(reason="blue is 1.01% low: Principled lobes and the bump map correction")
 def test_issue_target_scene(tmp_path):
     """Within 1% of Cycles per channel (the mean's noise is checked to be well below 1%)."""
     sc = target_scene()
