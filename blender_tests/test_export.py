@@ -474,20 +474,6 @@ def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
     assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
 
 
-def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
-    mat = principled("Layered", Roughness=0.3, Alpha=0.75, Coat_Weight=0.5, Coat_IOR=1.6,
-                     Coat_Roughness=0.1, Coat_Tint=(0.9, 0.8, 0.7, 1), Diffuse_Roughness=0.4)
-    m, warnings = export_material(export, mat)
-    assert warnings == []
-    assert [lobe.kind for lobe in m.lobes] == ['transparent', 'coat', 'plastic']
-    transparent, coat, plastic = m.lobes
-    assert transparent.weight == pytest.approx(0.25)
-    assert coat.weight == pytest.approx(0.375) and coat.ior == pytest.approx(1.6)
-    assert coat.roughness == pytest.approx(0.1) and coat.color == pytest.approx((0.9, 0.8, 0.7))
-    assert plastic.weight == pytest.approx(0.75) and plastic.diffuse_roughness == pytest.approx(0.4)
-    assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
-
-
 def test_translucent_and_transparent(scene, export):
     mat, _ = shader_material("Thin", 'ShaderNodeBsdfTranslucent', Color=(0.1, 0.2, 0.3, 1))
     m, warnings = export_material(export, mat)
