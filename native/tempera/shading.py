@@ -35,7 +35,7 @@ class Program:
 
     def __init__(self):
         self.registers: list[float] = []
-        self.code: list = []
+        self.code: list = []              # (op, mode, dst, a, b, c) per instruction
         self.tables: list[float] = []
         self.textures: list = []          # _core.ImageTexture objects Op.ImageTexture indexes
         self._constants: dict = {}
@@ -82,7 +82,8 @@ class Program:
             operands[2] = table
         dst = self._alloc([0.0] * width)
         mode = getattr(mode, 'value', mode)
-        self.code.append(_core.Instruction(op, int(mode), dst, *operands))
+        # Plain tuples here; to_core() makes the bound records (the core copies them).
+        self.code.append((op, int(mode), dst, *operands))
         return Reg(dst, width, varying)
 
     def forget_constants_from(self, index: int) -> None:
@@ -105,7 +106,7 @@ class Program:
     def to_core(self) -> "_core.ShadingProgram":
         p = _core.ShadingProgram()
         p.registers = list(self.registers)
-        p.code = list(self.code)
+        p.code = [_core.Instruction(*i) if isinstance(i, tuple) else i for i in self.code]
         p.tables = list(self.tables)
         p.textures = list(self.textures)
         return p
