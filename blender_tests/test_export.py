@@ -8,6 +8,7 @@ import pytest
 import addon.export.geometry as geometry
 from addon.export import ExportCancelled, export_scene
 from tempera import SceneError
+from tempera.shading import Reg
 
 # A cube of side 2 centred on the origin, faces wound outwards.
 CUBE_VERTS = [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
@@ -418,32 +419,45 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
     assert m.emission == (0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize("socket, v, text", [
-    ("Sheen Weight", 0.2, "input 'Sheen Weight' = 0.2 is not supported"),
-    ("Subsurface Weight", 1.0, "input 'Subsurface Weight' = 1 is not supported"),
-])
-def test_principled_ignored_inputs_warn(scene, export, socket, v, text):
-    mat = principled("Fancy", Roughness=0.0)
-    mat.node_tree.nodes["Principled BSDF"].inputs[socket].default_value = v
-    _, warnings = export_material(export, mat)
-    assert warnings == [f"material 'Fancy': Principled BSDF 'Principled BSDF' {text}; ignored"]
-
-
-def test_linked_input_warns_and_uses_the_default(scene, export):
-    mat = principled("Textured", Base_Color=(0.2, 0.4, 0.6, 1), Roughness=0.0)
-    tree = mat.node_tree
-    tex = tree.nodes.new('ShaderNodeTexImage')
-    tree.links.new(tex.outputs['Color'], tree.nodes["Principled BSDF"].inputs['Base Color'])
-    normal_map = tree.nodes.new('ShaderNodeNormalMap')
-    tree.links.new(normal_map.outputs['Normal'], tree.nodes["Principled BSDF"].inputs['Normal'])
+def test_principled_layers_are_lobes_top_to_bottom(scene, export):
+    mat = principled("Layered", Roughness=0.25, Coat_Weight=0.5, Coat_Roughness=0.1,
+                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2)
     m, warnings = export_material(export, mat)
-    assert m.lobes[0].color == pytest.approx((0.2, 0.4, 0.6))
-    assert warnings == [
-        "material 'Textured': input 'Base Color' of node 'Principled BSDF' is linked to "
-        "'Image Texture' (Image Texture), which is not supported; used the socket's default value",
-        "material 'Textured': input 'Normal' of node 'Principled BSDF' is linked to "
-        "'Normal Map' (Normal Map), which is not supported; used the socket's default value",
-    ]
+    assert warnings == ["material 'Layered': Principled BSDF 'Principled BSDF' input 'Sheen "
+                        "Weight' = 0.2 is not supported; rendered without sheen"]
+    assert [lobe.kind for lobe in m.lobes] == ['coat', 'plastic']
+    coat, plastic = m.lobes
+    assert (coat.weight, coat.roughness, coat.ior) == pytest.approx((0.5, 0.1, 1.6))
+    assert coat.color == pytest.approx((0.9, 0.8, 0.7))
+    assert plastic.multiscatter          # the default distribution is Multiscatter GGX
+
+
+def test_principled_alpha_adds_a_transparent_lobe(scene, export):
+    mat = principled("Cutout", Roughness=0.0, Alpha=0.25, Emission_Color=(1, 1, 1, 1),
+                     Emission_Strength=2.0)
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('transparent', 0.75), ('plastic', 0.25)]
+    assert m.emission == pytest.approx((0.5, 0.5, 0.5))
+
+
+def test_principled_subsurface_warns_it_is_approximated(scene, export):
+    mat = principled("Skin", Roughness=0.0, Subsurface_Weight=1.0)
+    _, warnings = export_material(export, mat)
+    assert warnings == ["material 'Skin': Principled BSDF 'Principled BSDF' input 'Subsurface "
+                        "Weight' = 1 is not supported; approximated by the diffuse base (no light "
+                        "travels under the surface)"]
+
+
+def test_unsupported_value_node_warns_and_is_zero(scene, export):
+    mat = principled("Odd input", Base_Color=(0.2, 0.4, 0.6, 1), Roughness=0.0)
+    tree = mat.node_tree
+    odd = tree.nodes.new('ShaderNodeWireframe')
+    tree.links.new(odd.outputs['Fac'], tree.nodes["Principled BSDF"].inputs['Metallic'])
+    m, warnings = export_material(export, mat)
+    assert [lobe.kind for lobe in m.lobes] == ['plastic']      # metallic 0
+    assert warnings == [f"material 'Odd input': node '{odd.name}' of type ShaderNodeWireframe "
+                        "is not supported; its outputs are used as 0"]
 
 
 def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
@@ -460,6 +474,13 @@ def test_principled_layers_alpha_and_diffuse_roughness(scene, export):
     assert plastic.multiscatter  # the Principled BSDF's default distribution is Multiscatter GGX
 
 
+def test_translucent_and_transparent(scene, export):
+    mat, _ = shader_material("Thin", 'ShaderNodeBsdfTranslucent', Color=(0.1, 0.2, 0.3, 1))
+    m, warnings = export_material(export, mat)
+    assert warnings == [] and [lobe.kind for lobe in m.lobes] == ['translucent']
+    assert m.lobes[0].color == pytest.approx((0.1, 0.2, 0.3))
+
+
 def test_unknown_shader_node_is_grey_diffuse(scene, export):
     mat, node = shader_material("Odd", 'ShaderNodeBsdfToon')
     m, warnings = export_material(export, mat)
@@ -468,36 +489,22 @@ def test_unknown_shader_node_is_grey_diffuse(scene, export):
                         "is not supported; rendered as grey diffuse"]
 
 
-def test_translucent_and_transparent(scene, export):
-    mat, _ = shader_material("Thin", 'ShaderNodeBsdfTranslucent', Color=(0.1, 0.2, 0.3, 1))
-    m, warnings = export_material(export, mat)
-    assert warnings == [] and [lobe.kind for lobe in m.lobes] == ['translucent']
-    assert m.lobes[0].color == pytest.approx((0.1, 0.2, 0.3))
-
-
 def test_diffuse_roughness_is_oren_nayar(scene, export):
     mat, node = shader_material("Rough", 'ShaderNodeBsdfDiffuse', Color=(0.1, 0.2, 0.3, 1),
                                 Roughness=0.5)
     m, warnings = export_material(export, mat)
-    assert warnings == []
     assert [(lobe.kind, lobe.color, lobe.roughness) for lobe in m.lobes] == [
         ('diffuse', pytest.approx((0.1, 0.2, 0.3)), 0.5)]
+    assert warnings == []
 
 
-def test_glossy_multiscatter(scene, export):
+def test_glossy_multiscatter_is_a_lobe_flag(scene, export):
     mat, node = shader_material("Shiny", 'ShaderNodeBsdfGlossy', Roughness=0.25)
     node.distribution = 'MULTI_GGX'
     m, warnings = export_material(export, mat)
     (lobe,) = m.lobes
     assert lobe.kind == 'glossy' and lobe.roughness == pytest.approx(0.25) and lobe.multiscatter
     assert warnings == []
-
-
-def test_anisotropy_without_tangents_warns(scene, export):
-    mat, node = shader_material("Brushed", 'ShaderNodeBsdfGlossy', Roughness=0.25, Anisotropy=0.5)
-    m, warnings = export_material(export, mat)
-    assert warnings == [f"material 'Brushed': node '{node.name}' input 'Anisotropy' = 0.5 needs "
-                        "surface tangents, which are not exported yet; rendered isotropic"]
 
 
 def test_glossy_ggx_and_glass(scene, export):
@@ -535,17 +542,17 @@ def test_mix_and_add_shaders(scene, export):
     assert m.emission == pytest.approx((2, 1, 0.5))
 
 
-def test_mix_with_linked_fac_uses_the_default(scene, export):
-    mat, mix = shader_material("Noisy", 'ShaderNodeMixShader', Fac=0.5)
+def test_mix_with_a_varying_fac_weights_lobes_per_hit(scene, export):
+    mat, mix = shader_material("Facing", 'ShaderNodeMixShader', Fac=0.5)
     tree = mat.node_tree
-    noise = tree.nodes.new('ShaderNodeTexNoise')
-    tree.links.new(noise.outputs[0], mix.inputs['Fac'])
+    weight = tree.nodes.new('ShaderNodeLayerWeight')
+    tree.links.new(weight.outputs['Facing'], mix.inputs['Fac'])
     tree.links.new(tree.nodes.new('ShaderNodeBsdfDiffuse').outputs[0], mix.inputs[1])
+    tree.links.new(tree.nodes.new('ShaderNodeBsdfGlossy').outputs[0], mix.inputs[2])
     m, warnings = export_material(export, mat)
-    assert [(lobe.kind, lobe.weight) for lobe in m.lobes] == [('diffuse', 0.5)]   # side 2 is empty
-    assert warnings == [f"material 'Noisy': input 'Factor' of node '{mix.name}' is linked to "
-                        f"'{noise.name}' (Noise Texture), which is not supported; "
-                        "used the socket's default value"]
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['diffuse', 'glossy']
+    assert all(isinstance(lobe.weight, Reg) and lobe.weight.varying for lobe in m.lobes)
 
 
 def test_emission_material(scene, export):
@@ -785,3 +792,64 @@ def test_no_world_is_black_and_max_bounces(scene, export):
     scene.cycles.max_bounces = 5
     sd = export()
     assert sd.world.color == (0.0, 0.0, 0.0) and sd.world.texture is None and sd.max_bounces == 5
+
+
+# Compiled node graphs
+
+def test_value_node_on_roughness_is_a_constant(scene, export):
+    """Issue 8: a Value node at 0.1 on Roughness rendered at 0.5; now it folds to 0.1."""
+    mat = principled("Valued", Roughness=0.5)
+    tree = mat.node_tree
+    v = tree.nodes.new('ShaderNodeValue')
+    v.outputs[0].default_value = 0.1
+    tree.links.new(v.outputs[0], tree.nodes["Principled BSDF"].inputs['Roughness'])
+    m, warnings = export_material(export, mat)
+    assert warnings == [] and m.lobes[0].roughness == pytest.approx(0.1)
+
+
+def test_node_groups_are_flattened_with_their_defaults(scene, export):
+    group = bpy.data.node_groups.new("Tint", 'ShaderNodeTree')
+    group.interface.new_socket("Factor", in_out='INPUT', socket_type='NodeSocketFloat').default_value = 0.25
+    group.interface.new_socket("Out", in_out='OUTPUT', socket_type='NodeSocketColor')
+    gi, go = group.nodes.new('NodeGroupInput'), group.nodes.new('NodeGroupOutput')
+    comb = group.nodes.new('ShaderNodeCombineColor')
+    group.links.new(gi.outputs['Factor'], comb.inputs[0])
+    comb.inputs[1].default_value = 0.5
+    group.links.new(comb.outputs[0], go.inputs['Out'])
+    mat, diffuse = shader_material("Grouped", 'ShaderNodeBsdfDiffuse')
+    node = mat.node_tree.nodes.new('ShaderNodeGroup')
+    node.node_tree = group
+    node.inputs['Factor'].default_value = 0.75          # the instance's value wins
+    mat.node_tree.links.new(node.outputs['Out'], diffuse.inputs['Color'])
+    sd_mat, warnings = export_material(export, mat)
+    assert warnings == []
+    # The group's output is computed by the program; the core folds it to a constant.
+    from tempera import _core
+    from tempera.native_scene import material_desc
+    desc = material_desc(sd_mat)
+    regs, left = _core.run_program(desc.program)
+    assert left == 0
+    color = desc.lobes[0].color
+    assert regs[color:color + 3] == pytest.approx([0.75, 0.5, 0.0])
+
+
+def test_image_texture_drives_base_color_per_hit(scene, export):
+    mat = principled("Textured", Roughness=0.0)
+    tree = mat.node_tree
+    tex = tree.nodes.new('ShaderNodeTexImage')
+    tex.image = bpy.data.images.new("Grid", 8, 8)
+    tree.links.new(tex.outputs['Color'], tree.nodes["Principled BSDF"].inputs['Base Color'])
+    m, warnings = export_material(export, mat)
+    assert warnings == []
+    (plastic,) = m.lobes
+    assert isinstance(plastic.color, Reg) and plastic.color.varying
+    assert len(m.program.textures) == 1
+
+
+def test_unsupported_output_of_a_supported_node_warns(scene, export):
+    mat, diffuse = shader_material("Generated", 'ShaderNodeBsdfDiffuse')
+    coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
+    mat.node_tree.links.new(coords.outputs['Generated'], diffuse.inputs['Color'])
+    _, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Generated': output 'Generated' of node '{coords.name}' "
+                        "(Texture Coordinate) is not supported; used 0"]

@@ -2,12 +2,14 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "bsdf_bindings.h"
+#include "material_bindings.h"
 #include "camera_bindings.h"
 #include "world_bindings.h"
 #include "mlt_bindings.h"
@@ -36,23 +38,25 @@ struct PyScene {
     In<float> positions, normals;
     nb::object world_texture;  // an ImageTexture or None; the environment borrows it
     In<int32_t> triangles, material_ids;
+    In<float> uvs;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
-            In<int32_t> material_ids_, In<float> lobes, In<float> materials, In<float> lights,
-            In<float> light_powers, const Camera& camera, const World& world, nb::object world_texture_,
-            int max_bounces, float scene_radius, float filter_width, bool splat_filter)
+            In<int32_t> material_ids_, In<float> uvs_, std::vector<MaterialDesc> materials,
+            In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
+            nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
+            bool splat_filter)
         : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
-          material_ids(material_ids_) {
+          material_ids(material_ids_), uvs(uvs_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
-        if (lobes.size() % kLobeRecord || materials.size() % kMaterialRecord ||
-            lights.size() % kLightRecord)
+        if (uvs.size() != 0) require_size(uvs, 6 * T, "uvs");
+        if (lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
         size_t num_lights = lights.size() / kLightRecord;
         require_size(light_powers, num_lights, "light_powers");
-        size_t num_materials = materials.size() / kMaterialRecord;
+        size_t num_materials = materials.size();
         size_t num_vertices = positions.size() / 3;
         const int32_t* tri = triangles.data();
         for (size_t i = 0; i < 3 * T; ++i)
@@ -66,6 +70,7 @@ struct PyScene {
         scene.triangles = tri;
         scene.normals = normals.data();
         scene.material_ids = material_ids.data();
+        scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.num_triangles = int(T);
         scene.camera = camera;
         const ImageTexture* map = world_texture.is_none() ? nullptr : &nb::cast<const ImageTexture&>(world_texture);
@@ -77,8 +82,7 @@ struct PyScene {
                                         std::to_string(filter_width));
         scene.filter_width = filter_width;
         scene.splat_filter = splat_filter;
-        scene.build(lobes.data(), int(lobes.size() / kLobeRecord), materials.data(),
-                    int(num_materials), lights.data(), int(num_lights), light_powers.data());
+        scene.build(std::move(materials), lights.data(), int(num_lights), light_powers.data());
     }
 };
 
@@ -146,11 +150,13 @@ NB_MODULE(_core, m) {
           "Checks triangles in one pass: (first non-finite triangle or -1, degenerate count, "
           "repaired corner normals); fills `degenerate` and repairs `normals` in place.");
 
+    bind_materials(m);
+
     nb::class_<PyScene>(m, "Scene")
-        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>, In<float>,
-                      In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
+        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, std::vector<MaterialDesc>,
+                      In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
-             nb::arg("lobes"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("uvs"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)

@@ -92,11 +92,11 @@ float eval_rough_glass(float alpha, float eta, const Vec3& wo, const Vec3& wi, f
 
 }  // namespace
 
-Bsdf::Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo,
+Bsdf::Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns_in, const Vec3& ng, const Vec3& wo,
            const Vec3* tangent) {
-    bool front = dot(wo, hit.ng) >= 0.f;
-    ng_ = front ? hit.ng : -hit.ng;
-    Vec3 ns = front ? hit.ns : -hit.ns;
+    bool front = dot(wo, ng) >= 0.f;
+    ng_ = front ? ng : -ng;
+    Vec3 ns = front ? ns_in : -ns_in;
     // A shading normal facing away from wo would make the local frame meaningless.
     if (dot(ns, wo) <= 0.f) ns = ng_;
     frame_ = Frame(ns);
@@ -112,10 +112,12 @@ Bsdf::Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, 
     wo_world_ = wo;
     wo_ = frame_.to_local(wo);
     wo_.z = std::max(wo_.z, 1e-7f);
-    smooth_ = material.has_smooth_lobe;
-    const Lobe* lobes = scene.lobes.data() + material.first_lobe;
+    smooth_ = false;
     Vec3 layer(1.f);  // what the layers above (coat, sheen) leave to the next lobe
-    for (int i = 0; i < material.num_lobes; ++i) add_lobe(lobes[i], layer, front);
+    for (int i = 0; i < num_lobes; ++i) {
+        smooth_ |= is_smooth(lobes[i]);
+        add_lobe(lobes[i], layer, front);
+    }
     for (int i = 0; i < num_; ++i) total_select_ += comps_[i].select;
 }
 

@@ -23,7 +23,10 @@ class Bsdf {
   public:
     // wo points away from the surface, towards where the ray came from. tangent (optional,
     // world space) orients anisotropic lobes; without it they are isotropic, as in Cycles.
-    Bsdf(const Scene& scene, const Material& material, const SurfaceHit& hit, const Vec3& wo,
+    // lobes: the hit's (a material's constant lobes, or those its program evaluated); ns the
+    // shading normal (bumped, if the material bumps) and ng the geometric normal, both in the
+    // triangle's own orientation.
+    Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns, const Vec3& ng, const Vec3& wo,
          const Vec3* tangent = nullptr);
 
     bool has_smooth_lobe() const { return smooth_; }

@@ -11,6 +11,7 @@
 
 #include "albedo_tables.h"
 #include "bsdf.h"
+#include "scene.h"
 
 namespace nb = nanobind;
 
@@ -33,26 +34,27 @@ nb::ndarray<nb::numpy, T> owned(std::vector<T>&& v, std::initializer_list<size_t
     return nb::ndarray<nb::numpy, T>(heap->data(), shape.size(), shape.begin(), owner);
 }
 
-// One material made of the given lobe records, seen from wo on a surface whose geometric and
+// One constant material (a MaterialDesc), seen from wo on a surface whose geometric and
 // shading normals are +z.
 struct BsdfProbe {
     Scene scene;
-    SurfaceHit hit{};
     Vec3 wo, tangent;
     bool has_tangent;
 
-    BsdfProbe(In<float> lobes, In<float> wo_, std::optional<In<float>> tangent_)
+    BsdfProbe(MaterialDesc material, In<float> wo_, std::optional<In<float>> tangent_)
         : wo(normalize(vec3_of(wo_, "wo"))), has_tangent(tangent_.has_value()) {
-        if (lobes.size() == 0 || lobes.size() % kLobeRecord)
-            throw std::invalid_argument("lobes must be rows of the lobe record");
         if (has_tangent) tangent = vec3_of(*tangent_, "tangent");
-        int n = int(lobes.size() / kLobeRecord);
-        float material[kMaterialRecord] = {0, 0, 0, 0, float(n), 0, 0, 0};
-        scene.build(lobes.data(), n, material, 1, nullptr, 0, nullptr);
-        hit.ng = hit.ns = Vec3(0.f, 0.f, 1.f);
+        std::vector<MaterialDesc> materials;
+        materials.push_back(std::move(material));
+        scene.build(std::move(materials), nullptr, 0, nullptr);
+        if (scene.materials[0].per_hit)
+            throw std::invalid_argument("the probe takes a constant material");
     }
     Bsdf bsdf() const {
-        return Bsdf(scene, scene.materials[0], hit, wo, has_tangent ? &tangent : nullptr);
+        const Material& m = scene.materials[0];
+        Vec3 z(0.f, 0.f, 1.f);
+        return Bsdf(scene.lobes.data() + m.first_lobe, m.num_lobes, z, z, wo,
+                    has_tangent ? &tangent : nullptr);
     }
 };
 
@@ -71,7 +73,7 @@ void bind_bsdf_probe(nb::module_& m) {
           nb::arg("table"), nb::arg("rough"), nb::arg("mu") = 1.f, nb::arg("eta") = 1.5f,
           "A lookup in the multiple-scattering albedo tables (tests compare them with Monte Carlo).");
     nb::class_<BsdfProbe>(m, "BsdfProbe")
-        .def(nb::init<In<float>, In<float>, std::optional<In<float>>>(), nb::arg("lobes"),
+        .def(nb::init<MaterialDesc, In<float>, std::optional<In<float>>>(), nb::arg("material"),
              nb::arg("wo"), nb::arg("tangent") = nb::none())
         .def("eval",
              [](const BsdfProbe& p, In<float> wi) {

@@ -7,51 +7,14 @@
 #include <vector>
 #include "camera.h"
 #include "environment.h"
+#include "lobe.h"
+#include "material.h"
 #include "math.h"
 
 namespace tempera {
 
-// Layouts of the packed records that tempera/native_scene.py builds.
-constexpr int kLobeRecord = 16;      // see unpack_lobe in scene.cpp
-constexpr int kMaterialRecord = 8;   // emission rgb, first lobe, lobe count, ...
+// Layout of the packed lamp records that tempera/lights.py builds.
 constexpr int kLightRecord = 24;     // see tempera/lights.py
-
-// The lobe kinds of Blender's BSDF nodes. Sheen and Coat are layers: they scale every lobe
-// listed after them in the same material by the light they leave (Cycles' closure layering).
-enum class LobeKind : int {
-    Diffuse = 0, Glossy = 1, Glass = 2, Metal = 3, Plastic = 4, Sheen = 5, Coat = 6,
-    Translucent = 7, Transparent = 8,
-};
-constexpr int kNumLobeKinds = 9;
-
-struct Lobe {
-    LobeKind kind;
-    Vec3 color;          // albedo, specular colour or tint (glass: of transmission), times
-                         // the mix weight
-    float alpha;         // GGX alpha = roughness^2; below kDeltaAlpha the lobe is a mirror
-    float ior;
-    Vec3 tint;           // metal: F82 tint; plastic: specular tint; glass: reflection tint
-    float specular;      // plastic: Fresnel scale (2 x Specular IOR Level)
-    float weight = 1;    // the mix weight in color, for the terms that are not linear in it
-    // Glossy BSDF convention: alpha_x = alpha (1 - a), alpha_y = alpha / (1 - a) for a > 0,
-    // alpha_x = alpha / (1 + a), alpha_y = alpha (1 + a) for a < 0; |a| <= 0.99.
-    float anisotropy = 0;
-    float rotation = 0;  // of the tangent around the normal, in turns
-    bool multiscatter = false;  // multiple-scattering GGX energy compensation
-    float roughness = 0; // diffuse, translucent: Oren-Nayar sigma; sheen: its roughness
-    float diffuse_roughness = 0;  // plastic: Oren-Nayar sigma of its diffuse base
-    float select_weight; // how often sampling picks this lobe, before the per-hit albedo
-};
-constexpr float kDeltaAlpha = 1e-4f;
-// A material's lobes, expanded per hit into at most this many BSDF components.
-constexpr int kMaxComponents = 24;
-
-struct Material {
-    Vec3 emission;       // two-sided radiance
-    int first_lobe = 0;
-    int num_lobes = 0;
-    bool has_smooth_lobe = false;  // at least one lobe that next-event estimation can use
-};
 
 enum class LampType : int { Sphere = 0, Sun = 1, AreaRect = 2, AreaEllipse = 3 };
 constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2, kLampSoftFalloff = 4;
@@ -81,6 +44,7 @@ struct Scene {
     const int32_t* triangles = nullptr;
     const float* normals = nullptr;     // 9 floats per triangle
     const int32_t* material_ids = nullptr;
+    const float* uvs = nullptr;         // 6 floats per triangle (u, v per corner), or none
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;
@@ -111,9 +75,8 @@ struct Scene {
         return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));
     }
     // Builds the lobe/material/lamp tables and the light distribution; throws on bad input.
-    void build(const float* lobe_records, int num_lobes, const float* material_records,
-               int num_materials, const float* light_records, int num_lamps,
-               const float* light_powers);
+    void build(std::vector<MaterialDesc> material_descs, const float* light_records,
+               int num_lamps, const float* light_powers);
 };
 
 // A ray's hit, reconstructed from the triangle embree reported.

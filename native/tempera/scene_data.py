@@ -84,6 +84,8 @@ class Lobe:
 
     'coat' and 'sheen' are layers: they scale every lobe listed after them in the same
     material by the light they leave (Cycles' closure layering), so list them first.
+    Each parameter is a number (or RGB tuple), or a tempera.shading.Reg of the material's
+    program when the exporter compiled a node graph that computes it.
     """
     kind: str  # diffuse | glossy | glass | metal | plastic | sheen | coat | translucent | transparent
     # albedo / specular colour / coat tint / glass: transmission tint (the mix weight is separate)
@@ -104,8 +106,11 @@ class Lobe:
 @dataclass
 class Material:
     name: str
-    lobes: list = field(default_factory=list)   # empty: a pure emitter or black
+    lobes: list = field(default_factory=list)   # empty: a pure emitter or black; top to bottom
     emission: tuple = (0.0, 0.0, 0.0)           # radiance, two-sided (strength x colour)
+    program: object = None        # tempera.shading.Program whose registers the lobes read
+    normal: object = None         # Reg of the shading normal (bump, normal map), or None
+    tangent: object = None        # Reg of the anisotropy tangent, or None
 
 
 @dataclass
@@ -200,8 +205,13 @@ class SceneData:
                 self.warnings.append(f"{repaired} corner normals were not finite or zero; "
                                      "used the face normal there")
         for m in self.materials:
-            values = [*m.emission] + [v for lobe in m.lobes
-                                      for v in (*lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
+            params = [m.emission] + [p for lobe in m.lobes
+                                     for p in (lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
+            # Numbers and colours; a program's registers are checked as one list.
+            values = [v for p in params if not hasattr(p, 'index')
+                      for v in (p if isinstance(p, (tuple, list)) else (p,))]
+            if m.program is not None:
+                values += m.program.registers
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
         for m in self.materials:

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from tempera import Lobe, Material, _core
-from tempera.native_scene import pack_materials
+from tempera.native_scene import material_desc
 
 N = 100_000          # samples per test
 BINS_MU, BINS_PHI = 16, 32
@@ -29,7 +29,7 @@ P_MIN = 1e-4         # chi-square significance (the suite runs a few dozen of th
 
 
 def probe(lobes, wo, tangent=None):
-    records, _ = pack_materials([Material("m", list(lobes))])
+    records = material_desc(Material("m", list(lobes)))
     wo = np.asarray(wo, np.float32)
     if tangent is None:
         return _core.BsdfProbe(records, wo)
