@@ -181,19 +181,24 @@ def test_negative_lamps_are_named_and_the_black_image_is_explained(tmp_path, alg
 
 
 def test_write_levels_png_goes_through_the_display_transform(tmp_path):
-    """The same render's level images as EXR and as PNG: each PNG is the EXR through
-    write_png's sRGB transform (it was the linear values, cast to 8 bits)."""
-    from tempera.image_io import linear_to_srgb, openimageio
+    """The same render's level images as EXR and as PNG: each PNG is the EXR through the
+    scene's display transform, as the main PNG is (it was the linear values, cast to 8 bits)."""
+    import bpy
+    from addon.view_settings import display_view
+    from tempera.image_io import openimageio
     common = ["--algorithm", "remlt", "--levels", 2, "--spp", 2, "--seed", 4, "--quiet"]
     for ext in ("exr", "png"):
         p = run(CORNELL, *common, "--write-levels", tmp_path / f"lv.{ext}")
         assert p.returncode == 0, p.stderr[-2000:]
+    bpy.ops.wm.open_mainfile(filepath=str(CORNELL), load_ui=False)
+    view = display_view(bpy.context.scene, lambda w: None)
     oiio = openimageio()
     for k in range(2):
-        linear = read_exr(str(tmp_path / f"lv_level{k}.exr"))[0][..., :3]
+        linear = read_exr(str(tmp_path / f"lv_level{k}.exr"))[0]
         inp = oiio.ImageInput.open(str(tmp_path / f"lv_level{k}.png"))
         assert inp.spec().format == oiio.UINT8
         encoded = np.asarray(inp.read_image(oiio.UINT8))[..., :3]
         inp.close()
-        expected = (linear_to_srgb(linear.astype(np.float64)) * 255.0 + 0.5).astype(np.uint8)
-        assert np.array_equal(encoded, expected)
+        assert np.array_equal(encoded, view.to_bytes(linear)[..., :3])
+        # Negative control: the linear values cast to 8 bits are far from it.
+        assert np.abs(encoded.astype(int) - (np.clip(linear[..., :3], 0, 1) * 255).astype(int)).max() > 20
