@@ -384,13 +384,10 @@ def image_material():
     return mat
 
 
-# Measured: Tempera 1.0085x Cycles with the specular lift of the mapped normal (Cycles' bump
-# map correction), 0.98x without it; on the floor alone 1.013x / 0.994x. The rest of Cycles'
-# correction (the shadowing term of the perturbed normal, per closure) belongs to the BSDF.
-NORMAL_MAP_GAP = pytest.mark.xfail(strict=True, reason="Cycles' bump map correction is only "
-                                   "partly modelled: the mean is 0.85% high")
+# The normal map once measured 1.0085x Cycles: the Cycles side had Filter Glossy at its
+# default of 1, which blurs glossy paths; with unbiased settings it matches.
 FAMILIES = [math_material, color_material, vector_material, layering_material, group_material,
-            bump_material, image_material, pytest.param(normal_map_material, marks=NORMAL_MAP_GAP)]
+            bump_material, image_material, normal_map_material]
 
 
 @pytest.mark.parametrize("make", FAMILIES, ids=lambda f: getattr(f, '__name__', None))
@@ -474,12 +471,9 @@ def target_scene():
     return sc
 
 
-# Measured with the bsdf branch merged: 0.9957, 0.9937, 0.9899 of Cycles (R, G, B), no
-# warnings (0.987, 0.986, 0.983 before it). The graph's parts match Cycles on their own
-# (image_material, group_material, bump_material); the rest is the Principled BSDF's lobes
-# and Cycles' bump map correction, which lifts the specular part of a bumped Principled
-# normal (the core has one normal per hit and lifts it only for all-specular materials).
-@pytest.mark.xfail(reason="blue is 1.01% low: Principled lobes and the bump map correction")
+# Measured: 0.9984, 0.9989, 0.9985 of Cycles (R, G, B), no warnings. Before the Cycles side
+# had Filter Glossy off (its default of 1 blurs glossy paths) and Principled glass took
+# Cycles' sqrt(base) tint per crossing: 0.9957, 0.9937, 0.9899.
 def test_issue_target_scene(tmp_path):
     """Within 1% of Cycles per channel (the mean's noise is checked to be well below 1%)."""
     sc = target_scene()

@@ -11,3 +11,4 @@ def make_cycles_unbiased(scene, samples: int) -> None:
     cycles.use_adaptive_sampling = False
     cycles.sample_clamp_direct = 0.0
     cycles.sample_clamp_indirect = 0.0
+    cycles.blur_glossy = 0.0  # Filter Glossy blurs glossy paths: biased (Tempera warns)

@@ -138,7 +138,9 @@ class ClosureCompiler:
         if 'Thin Film Thickness' in node.inputs and not _is_zero(self._in(node, 'Thin Film Thickness', context)):
             self.warn(f"Glass BSDF {where(node, context)} input 'Thin Film Thickness' is not "
                       f"supported; rendered without thin film")
-        return Closure([Lobe('glass', color=self._in(node, 'Color', context), roughness=roughness,
+        # The glass lobe's tint is its reflection's: the Glass BSDF tints both by Color.
+        color = self._in(node, 'Color', context)
+        return Closure([Lobe('glass', color=color, tint=color, roughness=roughness,
                              ior=self._in(node, 'IOR', context),
                              multiscatter=self._distribution(node, context, roughness))])
 
@@ -150,6 +152,12 @@ class ClosureCompiler:
         return Closure([Lobe('glass', color=self._in(node, 'Color', context), roughness=roughness,
                              ior=self._in(node, 'IOR', context),
                              multiscatter=self._distribution(node, context, roughness))])
+
+    @staticmethod
+    def _sqrt_color(v, color):
+        if isinstance(color, Reg):
+            return v.vmath('SQRT', v.clamp01_vec(color))
+        return tuple(min(max(c, 0.0), 1.0) ** 0.5 for c in color)
 
     def translucent(self, node, context):
         self._normal(node, context)
@@ -225,8 +233,10 @@ class ClosureCompiler:
             Lobe('coat', color=get('Coat Tint'), roughness=get('Coat Roughness'),
                  ior=get('Coat IOR'), weight=coat),
             Lobe('metal', color=base, tint=tint, weight=metallic, **shared),
-            Lobe('glass', color=base, ior=ior, weight=v.math('MULTIPLY', dielectric, transmission),
-                 **shared),
+            # Cycles tints each crossing by sqrt(base), so in and out come to base once; the
+            # reflection is untinted.
+            Lobe('glass', color=self._sqrt_color(v, base), tint=(1.0, 1.0, 1.0), ior=ior,
+                 weight=v.math('MULTIPLY', dielectric, transmission), **shared),
             Lobe('plastic', color=base, ior=ior, tint=tint,
                  specular=v.math('MULTIPLY', 2.0, get('Specular IOR Level')),
                  diffuse_roughness=get('Diffuse Roughness'),
