@@ -78,7 +78,7 @@ def build_scene(width, height):
 def configure(cam, kind):
     """(width, height) for each camera type, and its settings."""
     data = cam.data
-    if kind in ('equirect', 'equidistant', 'equisolid'):
+    if kind in ('equirect', 'equidistant', 'equisolid', 'mirrorball'):
         # A panoramic pixel spans degrees: a larger ball covers a few of them.
         bpy.data.objects["Ball"].scale = (3, 3, 3)
     if kind == 'ortho':
@@ -97,11 +97,15 @@ def configure(cam, kind):
         data.type, data.panorama_type = 'PANO', 'FISHEYE_EQUISOLID'
         data.fisheye_lens, data.fisheye_fov = 8.0, math.radians(170)
         return 56, 40
+    if kind == 'mirrorball':
+        data.type, data.panorama_type = 'PANO', 'MIRRORBALL'
+        return 48, 48
     data.lens, data.shift_x = 35.0, 0.05     # 'persp', the others' baseline
     return 64, 48
 
 
-@pytest.mark.parametrize("kind", ['persp', 'ortho', 'equirect', 'equidistant', 'equisolid'])
+@pytest.mark.parametrize("kind", ['persp', 'ortho', 'equirect', 'equidistant', 'equisolid',
+                                  'mirrorball'])
 def test_camera_matches_cycles(kind):
     scene, cam = build_scene(1, 1)
     width, height = configure(cam, kind)

@@ -138,9 +138,15 @@ bool Camera::generate(float fx, float fy, float lens_u, float lens_v, CameraRay&
             p = ux * ax + vy * ay;
             d = focus_dir * focus_distance - p;
         }
-        // Cycles' panorama frame (x forward, y left, z up) in the camera's own frame.
-        origin = Vec3(-p.y, p.z, -p.x);
-        dir = normalize(Vec3(-d.y, d.z, -d.x));
+        // Cycles' panorama frame in the camera's own frame: x forward, y left, z up; for the
+        // mirror ball (which looks along -y) x right, y back, z up (blender/camera.cpp).
+        if (projection == Projection::MirrorBall) {
+            origin = Vec3(p.x, p.z, p.y);
+            dir = normalize(Vec3(d.x, d.z, d.y));
+        } else {
+            origin = Vec3(-p.y, p.z, -p.x);
+            dir = normalize(Vec3(-d.y, d.z, -d.x));
+        }
         origin = origin + dir * near;
     }
     ray.origin = position + to_world(origin);

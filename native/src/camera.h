@@ -61,7 +61,7 @@ struct Camera {
     // A point on the aperture, in the lens plane's (x, y), radius aperture_radius.
     void sample_aperture(float u, float v, float& x, float& y) const;
     // Cycles' panoramic direction for image coordinates (u, v) in [0, 1]^2 (v up), in
-    // Cycles' panorama frame (x forward, y left, z up); zero outside the projection.
+    // Cycles' panorama frame (see generate); zero outside the projection.
     Vec3 panorama_direction(float u, float v) const;
 };
 

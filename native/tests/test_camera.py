@@ -127,3 +127,13 @@ def test_clip_start_and_end_are_honoured(clip, sees_wall):
 def test_bad_clipping_is_an_error_naming_the_camera():
     with pytest.raises(SceneError, match="camera 'Camera': clip end"):
         wall_scene(clip_start=3.0, clip_end=2.0).validate()
+
+
+def test_mirror_ball_looks_forward_and_reflects_what_is_behind_at_its_rim():
+    rec = record(projection="MIRRORBALL", width=64, height=64)
+    np.testing.assert_allclose(rec.generate(32.0, 32.0)[1], [0, 0, -1], atol=1e-6)
+    d = np.array(rec.generate(48.0, 32.0)[1])              # right of centre: sees the right
+    assert d[0] > 0.5 and abs(d[1]) < 1e-6
+    d = np.array(rec.generate(32.0, 0.5)[1])               # near the top rim: behind, up
+    assert d[2] > 0.9 and d[1] > 0
+    assert rec.generate(1.0, 1.0) is None                  # a corner, off the ball
