@@ -138,7 +138,8 @@ def test_depth_of_field_matches_cycles():
     assert r_ref > 2.0                     # really defocused
     assert np.all(np.abs(c - c_ref) < 2 * CENTROID_PX)
     assert abs(r / r_ref - 1) < 0.03
-    # Negative control: a 10% larger aperture gives a blur the test tells apart.
+    # Negative control: a 10% larger aperture fails the 3% criterion above (the splatting
+    # film's footprint widens both blurs alike, so the radius grows by less than 10%: 4.7%).
     dof.aperture_fstop = 0.05 / 1.1
     wider, _ = tempera_render(scene, 2 * SPP)
-    assert bright_centroid(wider.image, 0.8)[1] / r_ref - 1 > 0.05
+    assert bright_centroid(wider.image, 0.8)[1] / r_ref - 1 > 0.03

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bsdf_bindings.h"
 #include "camera_bindings.h"
 #include "world_bindings.h"
 #include "mlt_bindings.h"
@@ -223,6 +224,7 @@ NB_MODULE(_core, m) {
             return d;
         });
 
+    bind_bsdf_probe(m);
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
     bind_textures(m);
 }

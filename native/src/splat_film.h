@@ -63,6 +63,7 @@ class SplatFilm {
     int height() const { return height_; }
     int levels() const { return levels_; }
     bool keeps_levels() const { return keep_levels_; }
+    bool splats() const { return splat_; }
     // The area, in pixels, that sample positions are uniform over: the image and, when
     // splatting, the filter's margin around it. Images are sum * area / steps.
     double sample_area() const {

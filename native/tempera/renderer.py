@@ -16,12 +16,26 @@ import numpy as np
 from . import _core
 from . import mlt
 from .film import film_mean, film_variance, pixel_correlation
+from .image_io import finite_float32
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
 ALGORITHMS = ("pt", "pssmlt", "remlt")
 AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
 PIXEL_FILTERS = ("splat", "importance")
+
+# What settings may ask for. Past these a render cannot be useful on any machine, and the
+# numbers would overflow the core's integers (a seed is 64 bits, counts are int64) or its
+# allocations long before they finished; memory_needed() checks the rest against the machine.
+MAX_SEED = 2**64 - 1
+MAX_SPP = 2**31 - 1
+MAX_TIME = 1e7                  # seconds: about 4 months
+MAX_THREADS = 1024
+MAX_BOUNCES = 1024              # Cycles' own limit
+MAX_CHAINS = 2**22              # per worker
+MAX_LEVELS = 32                 # REMLT's ladder, as the add-on's Levels property allows
+MAX_BATCH = 2**22
+MEMORY_SHARE = 0.5              # a render may plan to use at most this share of the RAM
 
 
 @dataclass
@@ -50,32 +64,100 @@ class RenderSettings:
     bootstrap: int = 0              # bootstrap paths per worker; 0: a tenth of the budget
                                     # (never fewer than 10 x chains)
     level_images: bool = False      # keep per-level images (Renderer.level_images())
+    independent_level: bool = True  # remlt: the hottest level is eps = inf (mlt.py)
+    independent_share: float = 0.0  # remlt: its share of the paths; 0: one per ladder step
+    adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
+    target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
             raise SceneError(f"unknown algorithm '{self.algorithm}' (choose from {', '.join(ALGORITHMS)})")
         if self.algorithm not in AVAILABLE_ALGORITHMS:
             raise SceneError(f"algorithm '{self.algorithm}' is not available yet")
-        if self.spp is not None and self.spp <= 0:
-            raise SceneError(f"spp must be positive, got {self.spp}")
-        if self.time is not None and not (self.time > 0):
-            raise SceneError(f"time must be positive, got {self.time}")
+        if self.spp is not None and not 0 < self.spp <= MAX_SPP:
+            raise SceneError(f"spp must be positive, got {self.spp}" if self.spp <= 0 else
+                             f"spp must be at most {MAX_SPP}, got {self.spp}")
+        if self.time is not None and not (0 < self.time <= MAX_TIME):
+            raise SceneError(f"time must be positive, got {self.time}" if not self.time > 0 else
+                             f"time must be finite and at most {MAX_TIME:g} s, got {self.time}")
         if self.spp is None and self.time is None:
             raise SceneError("give a sample count (spp) or a time budget")
-        if self.threads < 0:
-            raise SceneError(f"threads must be 0 (all cores) or positive, got {self.threads}")
-        if self.max_bounces is not None and self.max_bounces < 0:
-            raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}")
-        if self.batch <= 0:
-            raise SceneError("batch must be positive")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise SceneError(f"seed must lie in 0 .. 2^64-1, got {self.seed}")
+        if not 0 <= self.threads <= MAX_THREADS:
+            raise SceneError(f"threads must be 0 (all cores) or positive, got {self.threads}"
+                             if self.threads < 0 else
+                             f"threads must be at most {MAX_THREADS}, got {self.threads}")
+        if self.max_bounces is not None and not 0 <= self.max_bounces <= MAX_BOUNCES:
+            raise SceneError(f"max bounces must be 0 or more, got {self.max_bounces}"
+                             if self.max_bounces < 0 else
+                             f"max bounces must be at most {MAX_BOUNCES}, got {self.max_bounces}")
+        if not 0 < self.batch <= MAX_BATCH:
+            raise SceneError(f"batch must lie in 1 .. {MAX_BATCH}, got {self.batch}")
+        if self.chains > MAX_CHAINS:
+            raise SceneError(f"chains must be at most {MAX_CHAINS} per worker, got {self.chains}")
+        if self.algorithm == "remlt" and self.levels > MAX_LEVELS:
+            raise SceneError(f"levels must be at most {MAX_LEVELS}, got {self.levels}")
+        try:
+            mlt.validate(self)
+        except OverflowError:  # eps_ratio ** (levels - 2) past the largest float
+            raise SceneError(f"the eps ladder overflows: eps ratio {self.eps_ratio} over "
+                             f"{self.levels} levels") from None
         if self.pixel_filter not in PIXEL_FILTERS:
             raise SceneError(f"unknown pixel filter '{self.pixel_filter}' "
                              f"(choose from {', '.join(PIXEL_FILTERS)})")
-        mlt.validate(self)
 
     @property
     def num_threads(self) -> int:
         return self.threads or os.cpu_count() or 1
+
+
+# Bytes per pixel of one worker's film: the path tracer's sum, sum of squares and count; the
+# Metropolis film's sums and their derivative in b, and one more sum per level if kept.
+PT_FILM_BYTES = 7 * 8
+MLT_FILM_BYTES = 6 * 8
+MLT_LEVEL_FILM_BYTES = 3 * 8
+# Per worker slot of the wavefront (rays, shadow rays, path state), measured generously.
+SLOT_BYTES = 256
+# Metropolis: one primary-sample coordinate (value, stamp and their backups); a bootstrap
+# sample (radiance, pixel, I).
+COORDINATE_BYTES = 16
+BOOTSTRAP_SAMPLE_BYTES = 24
+
+
+def memory_needed(settings: RenderSettings, pixels: int, max_bounces: int) -> int:
+    """Bytes the workers' films, batches and (Metropolis) chain states and bootstraps take."""
+    n = settings.num_threads
+    if settings.algorithm not in mlt.MLT_ALGORITHMS:
+        return n * (pixels * PT_FILM_BYTES + settings.batch * SLOT_BYTES)
+    levels = len(mlt.ladder(settings))
+    chains = max(settings.chains // levels, 1) * levels
+    # As the core sizes it: the camera block, then one block per scattering (B + 2 of them).
+    dims = 6 + (max_bounces + 2) * 7
+    film = pixels * (MLT_FILM_BYTES + (levels * MLT_LEVEL_FILM_BYTES if settings.level_images else 0))
+    bootstrap = mlt.budget(settings, pixels, n)[0]
+    return n * (film + chains * (dims * COORDINATE_BYTES + SLOT_BYTES)
+                + bootstrap * BOOTSTRAP_SAMPLE_BYTES)
+
+
+def physical_memory() -> int:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def check_memory(settings: RenderSettings, pixels: int, max_bounces: int) -> None:
+    """SceneError, naming the settings to lower, when a render would need more than
+    MEMORY_SHARE of this machine's memory (before anything is allocated)."""
+    total = physical_memory()
+    need = memory_needed(settings, pixels, max_bounces)
+    if total and need > MEMORY_SHARE * total:
+        what = ("threads and resolution" if settings.algorithm not in mlt.MLT_ALGORITHMS else
+                "chains, threads, max bounces or spp (the bootstrap keeps a tenth of the paths)")
+        raise SceneError(f"the render would need {need / 2**30:.1f} GiB, more than "
+                         f"{MEMORY_SHARE:.0%} of this machine's {total / 2**30:.1f} GiB: "
+                         f"lower the {what}")
 
 
 @dataclass
@@ -96,6 +178,8 @@ class Renderer:
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
         self.settings = settings
+        pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
+        check_memory(settings, pixels, int(data.max_bounces))
         self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
         n = settings.num_threads
         spp = settings.spp or 0
@@ -106,6 +190,9 @@ class Renderer:
             self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
                                              num_workers=n, spp=spp, capacity=settings.batch)
                             for w in range(n)]
+        # A worker's native state changes only inside its calls, each made holding its lock;
+        # a read takes the same lock, so it sees the state between two calls (_frozen).
+        self._locks = [threading.Lock() for _ in self.workers]
         self._threads: list[threading.Thread] = []
         self._errors: list[BaseException] = []
         self._start_time = None
@@ -115,42 +202,48 @@ class Renderer:
     # -- running ---------------------------------------------------------------------
     def start(self) -> None:
         self._start_time = time.perf_counter()
-        self._threads = [threading.Thread(target=self._work, args=(w,), daemon=True,
+        self._threads = [threading.Thread(target=self._work, args=(w, lock), daemon=True,
                                           name=f"tempera-worker-{i}")
-                         for i, w in enumerate(self.workers)]
+                         for i, (w, lock) in enumerate(zip(self.workers, self._locks))]
         for t in self._threads:
             t.start()
 
-    def _work(self, worker) -> None:
+    def _work(self, worker, lock) -> None:
         try:
-            self._drive(worker)
+            self._drive(worker, lock)
         except BaseException as e:  # surfaced by wait(); other workers are told to stop
             self._errors.append(e)
             self.cancel()
 
-    def _drive(self, worker) -> None:
+    def _drive(self, worker, lock) -> None:
+        """The wavefront loop. Only the worker's own calls write its state (embree reads its
+        ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
         embree = self.scene.embree
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)
         deadline = None if self.settings.time is None else self._start_time + self.settings.time
         stopped = False
-        n = worker.start()
+        with lock:
+            n = worker.start()
         while n:
-            prim = embree.run(o[:n], d[:n])
-            m = worker.intersect_done(prim.astype(np.int32, copy=False))
+            prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
+            with lock:
+                m = worker.intersect_done(prim)
             if m:
                 occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
                 occluded = occluded.astype(np.int32, copy=False)
             else:
                 occluded = no_occlusion
-            n = worker.occlusion_done(occluded)
+            with lock:
+                n = worker.occlusion_done(occluded)
             if not stopped and (self._cancelled or
                                 (deadline is not None and time.perf_counter() >= deadline)):
                 worker.stop()  # paths in flight finish their last bounces
                 stopped = True
             if n == 0:
-                n = worker.advance()  # Metropolis: the next generation; path tracing: 0
+                with lock:
+                    n = worker.advance()  # Metropolis: the next generation; path tracing: 0
 
     def wait(self, timeout: float | None = None) -> bool:
         """True when every worker has finished. Re-raises a worker's exception."""
@@ -184,31 +277,55 @@ class Renderer:
     def is_mlt(self) -> bool:
         return self.settings.algorithm in mlt.MLT_ALGORITHMS
 
+    def _frozen(self, films: bool = False, levels: bool = False) -> list:
+        """Each worker's statistics (and films, if asked), copied under its lock: one state
+        of that worker, between two of its calls. Reading a running worker directly mixes
+        moments: a film read while it grows, normalised by a step count read later (see
+        native/tests/test_concurrent_reads.py)."""
+        out = []
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:
+                out.append(FrozenWorker(worker, films and self.is_mlt, levels))
+        return out
+
     def snapshot(self) -> Snapshot:
         h, w = self.scene.height, self.scene.width
         if self.is_mlt:
             return self._mlt_snapshot()
         # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
-        names = ("film_sum", "film_weight_sum", "film_expected_weight")
-        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
-        sum_sq = self.workers[0].film_sum_sq  # the one-pixel filter's
-        sum_sq = None if sum_sq is None else np.array(sum_sq, np.float64)
-        samples = int(np.sum(self.workers[0].film_count))
-        for worker in self.workers[1:]:
-            for total, n in zip(sums, names):
-                total += getattr(worker, n)
-            if sum_sq is not None:
-                sum_sq += worker.film_sum_sq
-            samples += int(np.sum(worker.film_count))
-        mean = film_mean(*sums)
-        var = film_variance(*sums, sum_sq=sum_sq)
+        sums, sum_sq, samples = self._film_sums(squares=True)
+        with np.errstate(over="ignore", invalid="ignore"):  # the guards below clean up
+            mean = film_mean(*sums)
+            var = film_variance(*sums, sum_sq=sum_sq)
         image = np.empty((h, w, 4), np.float32)
-        image[..., :3] = mean
+        with np.errstate(over="ignore"):
+            image[..., :3] = mean
         image[..., 3] = 1.0
         # The guards upstream reject non-finite paths; this keeps the promise absolute.
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         correlation = pixel_correlation(self.scene.data.filter_width, self.workers[0].film_splats)
-        return Snapshot(image, var.astype(np.float32), samples, correlation)
+        return Snapshot(image, finite_float32(var), samples, correlation)
+
+    def _film_sums(self, squares: bool = False):
+        """The path tracers' film sums pooled over workers, each worker's read under its
+        lock (one moment of it); with squares, also the one-pixel filter's sums of squares
+        (None when the film splats) and the sample count."""
+        names = ("film_sum", "film_weight_sum", "film_expected_weight")
+        sums, sum_sq, samples = None, None, 0
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:
+                parts = [np.array(getattr(worker, n), np.float64) for n in names]
+                sq = worker.film_sum_sq if squares else None
+                sq = None if sq is None else np.array(sq, np.float64)
+                samples += int(np.sum(worker.film_count))
+            if sums is None:
+                sums, sum_sq = parts, sq
+                continue
+            for total, part in zip(sums, parts):
+                total += part
+            if sum_sq is not None:
+                sum_sq += sq
+        return sums, sum_sq, samples
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
         """snapshot().image alone, cheap enough to call while rendering (a display refresh).
@@ -222,12 +339,9 @@ class Renderer:
             out[...] = self.snapshot().image
             return out
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
-        names = ("film_sum", "film_weight_sum", "film_expected_weight")
-        sums = [np.array(getattr(self.workers[0], n), np.float64) for n in names]
-        for worker in self.workers[1:]:
-            for total, n in zip(sums, names):
-                total += getattr(worker, n)
-        out[..., :3] = film_mean(*sums)
+        sums, _, _ = self._film_sums()
+        with np.errstate(over="ignore", invalid="ignore"):
+            out[..., :3] = film_mean(*sums)
         out[..., 3] = 1.0
         if not np.isfinite(out).all():
             np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -235,22 +349,28 @@ class Renderer:
 
     def _mlt_snapshot(self) -> Snapshot:
         h, w = self.scene.height, self.scene.width
-        mean, _ = mlt.combined_image(self.workers, w, h)
-        image = np.empty((h, w, 4), np.float32)
-        image[..., :3] = mean
+        frozen = self._frozen(films=True)
+        with np.errstate(over="ignore", invalid="ignore"):
+            mean, steps = mlt.combined_image(frozen, w, h)
+            if steps <= 0:  # stopped (or still) in the bootstrap: show what it has found
+                mean = bootstrap_image(frozen, w, h)
+            image = np.empty((h, w, 4), np.float32)
+            image[..., :3] = mean
         image[..., 3] = 1.0
         np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         # One chain run gives no per-pixel variance; estimate it across seeds instead.
         variance = np.zeros((h, w, 3), np.float32)
-        samples = int(sum(wk.stats()["mutations"] for wk in self.workers))
+        samples = int(sum(f.stats()["mutations"] for f in frozen))
         return Snapshot(image, variance, samples)
 
     def level_images(self) -> np.ndarray | None:
         """Metropolis only: each level's own estimate (K, H, W, 3) float32, if kept."""
         if not self.is_mlt:
             return None
-        levels = mlt.level_images(self.workers, self.scene.width, self.scene.height)
-        return None if levels is None else levels.astype(np.float32)
+        frozen = self._frozen(films=True, levels=True)
+        with np.errstate(over="ignore", invalid="ignore"):
+            levels = mlt.level_images(frozen, self.scene.width, self.scene.height)
+        return None if levels is None else finite_float32(levels)
 
     @property
     def elapsed(self) -> float:
@@ -265,17 +385,18 @@ class Renderer:
         if s.time is not None:
             fractions.append(self.elapsed / s.time)
         if s.spp is not None and self.is_mlt:
-            fractions.append(mlt.progress(self.workers))
+            fractions.append(mlt.progress(self._frozen()))
         elif s.spp is not None:
-            done = sum(w.stats()["paths"] for w in self.workers)
+            done = sum(f.stats()["paths"] for f in self._frozen())
             cells = self.workers[0].film_count[0].size  # the sample grid, margin included
             fractions.append(done / (s.spp * cells))
         return float(min(1.0, max(fractions)))
 
     def stats(self) -> dict:
         totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
-        for w in self.workers:
-            for k, v in w.stats().items():
+        frozen = self._frozen()
+        for f in frozen:
+            for k, v in f.stats().items():
                 if k in totals:
                     totals[k] += int(v)
         elapsed = max(self.elapsed, 1e-9)
@@ -283,7 +404,7 @@ class Renderer:
         pixels = self.scene.width * self.scene.height
         if not self.is_mlt:  # samples per cell of the sample grid (the margin's too)
             pixels = self.workers[0].film_count[0].size
-        extra = mlt.stats(self.workers, elapsed) if self.is_mlt else {}
+        extra = mlt.stats(frozen, elapsed, self.settings.s2) if self.is_mlt else {}
         return {
             **extra,
             "algorithm": self.settings.algorithm,
@@ -305,6 +426,43 @@ class Renderer:
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
+
+
+class FrozenWorker:
+    """What tempera.mlt reads of a worker (stats(), films, steps, progress flags), copied
+    in one go while the worker is between calls, so that every part is from one moment."""
+
+    def __init__(self, worker, films: bool, levels: bool):
+        self._stats = worker.stats()
+        if isinstance(worker, _core.PathTracer):
+            return
+        self.steps_per_level = worker.steps_per_level
+        self.generation_budget = worker.generation_budget
+        self.done = worker.done
+        self.in_bootstrap = worker.in_bootstrap
+        self.film_area = worker.film_area
+        if films:
+            self.film_combined = np.array(worker.film_combined)
+            self.film_combined_db = np.array(worker.film_combined_db)
+            # Before the first mutation the image is the bootstrap's (see bootstrap_image).
+            self.bootstrap_image = (np.array(worker.bootstrap_image)
+                                    if self.steps_per_level <= 0 else None)
+        if levels:
+            self.film_levels = np.array(worker.film_levels)
+
+    def stats(self) -> dict:
+        return self._stats
+
+
+def bootstrap_image(frozen, width: int, height: int) -> np.ndarray:
+    """The path tracer's estimate from every worker's bootstrap samples so far: each is a
+    uniform point of the film's sample area (the image, and the splatting film's margin), so
+    a pixel's mean is that area * (its radiance sum) / samples."""
+    n = sum(int(f.stats()["bootstrap_recorded"]) for f in frozen)
+    total = np.zeros((height, width, 3))
+    for f in frozen:
+        total += f.bootstrap_image
+    return total * (frozen[0].film_area / n) if n else total
 
 
 def render(data: SceneData, settings: RenderSettings, progress=None) -> tuple[Snapshot, dict]:

@@ -11,7 +11,7 @@ Conventions:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -80,14 +80,25 @@ class Light:
 
 @dataclass
 class Lobe:
-    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes."""
-    kind: str                     # 'diffuse' | 'glossy' | 'glass' | 'metal' | 'plastic'
-    color: tuple = (0.8, 0.8, 0.8)  # albedo / specular colour (the mix weight is separate)
-    roughness: float = 0.0        # Blender roughness; alpha = roughness^2
-    ior: float = 1.5              # glass, plastic
-    tint: tuple = (1.0, 1.0, 1.0)  # metal: F82 tint (Principled 'Specular Tint')
+    """One BSDF lobe of a material; a material's BSDF is the sum of its lobes.
+
+    'coat' and 'sheen' are layers: they scale every lobe listed after them in the same
+    material by the light they leave (Cycles' closure layering), so list them first.
+    """
+    kind: str  # diffuse | glossy | glass | metal | plastic | sheen | coat | translucent | transparent
+    # albedo / specular colour / coat tint / glass: transmission tint (the mix weight is separate)
+    color: tuple = (0.8, 0.8, 0.8)
+    roughness: float = 0.0        # Blender roughness; alpha = roughness^2 (diffuse: Oren-Nayar sigma)
+    ior: float = 1.5              # glass, plastic, coat
+    # metal: F82 tint; plastic: specular tint (Principled 'Specular Tint'); glass: reflection tint
+    # (the Glass BSDF's Color; the Principled BSDF's glass reflects untinted)
+    tint: tuple = (1.0, 1.0, 1.0)
     specular: float = 1.0         # plastic: Fresnel scale (2 x Principled 'Specular IOR Level')
-    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader
+    weight: float = 1.0           # mixing weight, for the scalar part of a Mix shader; coat: its weight
+    multiscatter: bool = False    # glossy, metal, glass, plastic: Multiscatter GGX energy compensation
+    anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
+    rotation: float = 0.0         # of the anisotropy tangent, in turns
+    diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
 
 
 @dataclass
@@ -154,15 +165,15 @@ class SceneData:
             raise SceneError(f"camera '{cam.name}': resolution {cam.width}x{cam.height} is empty")
         if not (np.isfinite(cam.to_world).all() and cam.half_width > 0 and cam.half_height > 0):
             raise SceneError(f"camera '{cam.name}': transform or field of view is not finite")
+        if not (0.0 < self.filter_width <= 10.0):
+            raise SceneError(f"the pixel filter width must lie in (0, 10] pixels "
+                             f"(Cycles' Film > Pixel Filter), got {self.filter_width}")
         if not (0 <= cam.clip_start < cam.clip_end):
             raise SceneError(f"camera '{cam.name}': clip end ({cam.clip_end}) must lie beyond "
                              f"clip start ({cam.clip_start})")
         if cam.aperture_radius > 0 and not (cam.focus_distance > 0 and cam.aperture_ratio > 0):
             raise SceneError(f"camera '{cam.name}': depth of field needs a positive focus "
                              f"distance and aperture ratio")
-        if not (0.0 < self.filter_width <= 10.0):
-            raise SceneError(f"the pixel filter width must lie in (0, 10] pixels "
-                             f"(Cycles' Film > Pixel Filter), got {self.filter_width}")
         self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
         self.triangles = np.ascontiguousarray(self.triangles, np.int32).reshape(-1, 3)
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)
@@ -193,10 +204,24 @@ class SceneData:
                                       for v in (*lobe.color, lobe.roughness, lobe.ior, lobe.weight)]
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
-        for light in self.lights:
+        for m in self.materials:
+            if any(c < 0 for c in m.emission):
+                self.warnings.append(f"material '{m.name}': negative emission is not supported; "
+                                     "used 0 there")
+            for lobe in m.lobes:
+                if lobe.kind in ("glass", "plastic") and not lobe.ior > 0:
+                    self.warnings.append(f"material '{m.name}': IOR {lobe.ior:g} is not physical; "
+                                         "used 1.0 (an interface that does not bend light)")
+        self.lights = list(self.lights)  # negative lamps are replaced below, not the caller's
+        for i, light in enumerate(self.lights):
             if not (np.isfinite(light.to_world).all() and np.isfinite(light.energy)
                     and np.isfinite(light.color).all()):
                 raise SceneError(f"light '{light.name}' has a value that is NaN or infinite")
+            if light.energy < 0 or any(c < 0 for c in light.color):
+                # Cycles subtracts such light; paths carrying negative radiance are rejected here.
+                self.warnings.append(f"light '{light.name}': negative power ({light.energy:g} W, "
+                                     "or a negative colour) is not supported; it emits nothing")
+                self.lights[i] = replace(light, energy=0.0)
         if not isinstance(self.world, World):
             self.world = World(color=tuple(float(c) for c in self.world))
         w = self.world
