@@ -34,6 +34,7 @@ MAX_CHAINS = 2**22              # per worker
 MAX_LEVELS = 32                 # REMLT's ladder, as the add-on's Levels property allows
 MAX_BATCH = 2**22
 MEMORY_SHARE = 0.5              # a render may plan to use at most this share of the RAM
+STATS_WAIT = 0.02               # seconds a statistics read waits for a worker's lock
 
 
 @dataclass
@@ -178,6 +179,7 @@ class Renderer:
         # A worker's native state changes only inside its calls, each made holding its lock;
         # a read takes the same lock, so it sees the state between two calls (_frozen).
         self._locks = [threading.Lock() for _ in self.workers]
+        self._last_frozen = [None] * len(self.workers)
         self._threads: list[threading.Thread] = []
         self._errors: list[BaseException] = []
         self._start_time = None
@@ -266,11 +268,26 @@ class Renderer:
         """Each worker's statistics (and films, if asked), copied under its lock: one state
         of that worker, between two of its calls. Reading a running worker directly mixes
         moments: a film read while it grows, normalised by a step count read later (see
-        native/tests/test_concurrent_reads.py)."""
+        native/tests/test_concurrent_reads.py).
+
+        Statistics alone (the status line, progress) wait at most STATS_WAIT for a worker
+        in a long call (the end of a large bootstrap takes seconds) and then use its last
+        copy, so that a poll never stalls the thread that answers Esc."""
         out = []
-        for worker, lock in zip(self.workers, self._locks):
-            with lock:
-                out.append(FrozenWorker(worker, films and self.is_mlt, levels))
+        for i, (worker, lock) in enumerate(zip(self.workers, self._locks)):
+            last = self._last_frozen[i]
+            if not (films or levels) and last is not None:
+                if not lock.acquire(timeout=STATS_WAIT):
+                    out.append(last)
+                    continue
+            else:
+                lock.acquire()
+            try:
+                frozen = FrozenWorker(worker, films and self.is_mlt, levels)
+            finally:
+                lock.release()
+            self._last_frozen[i] = frozen
+            out.append(frozen)
         return out
 
     def snapshot(self) -> Snapshot:
