@@ -259,6 +259,10 @@ def main():
     except MemoryError as e:  # std::bad_alloc from the core, or numpy's
         fail(f"out of memory{': ' + str(e) if str(e) else ''}; lower the resolution, spp, "
              "chains, threads or max bounces")
+    except Exception as e:  # noqa: BLE001 - a bug: one line, the traceback on request
+        if os.environ.get("TEMPERA_TRACEBACK"):
+            raise
+        fail(f"internal error: {type(e).__name__}: {e} (TEMPERA_TRACEBACK=1 shows where)")
     sys.exit(status)
 
 
@@ -302,6 +306,7 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     bar = ProgressBar(not args.quiet)
     renderer.start()
     next_progress = time.perf_counter()
+    failure = None  # a worker's error: the partial image is still written
     try:
         while not renderer.wait(0.05):
             if interrupts.pending:
@@ -313,10 +318,21 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
                 next_progress += 0.5
         if not interrupts.pending:
             bar(1.0, renderer)
+    except Exception as e:  # noqa: BLE001
+        failure = e
+        renderer.cancel()
+        while True:  # every worker stopped before the films are read
+            try:
+                if renderer.wait():
+                    break
+            except Exception:  # noqa: BLE001 - the first error is the one reported
+                pass
     finally:
         bar.close()
     if interrupts.pending:
         sys.stderr.write("render.py: interrupted; writing the partial image\n")
+    elif failure is not None:
+        sys.stderr.write("render.py: the render failed; writing the partial image\n")
     snap = renderer.snapshot()
     stats = renderer.stats()
     metadata = {"tempera:" + k: v for k, v in renderer.settings_dict().items() if v is not None}
@@ -343,6 +359,8 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
         print(metropolis_summary(stats))
     for path in written:
         print(f"wrote {path}")
+    if failure is not None:
+        raise failure
     return EXIT_INTERRUPTED if interrupts.pending else EXIT_OK
 
 
