@@ -847,9 +847,9 @@ def test_image_texture_drives_base_color_per_hit(scene, export):
 
 
 def test_unsupported_output_of_a_supported_node_warns(scene, export):
-    mat, diffuse = shader_material("Generated", 'ShaderNodeBsdfDiffuse')
+    mat, diffuse = shader_material("CameraCoords", 'ShaderNodeBsdfDiffuse')
     coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
-    mat.node_tree.links.new(coords.outputs['Generated'], diffuse.inputs['Color'])
+    mat.node_tree.links.new(coords.outputs['Camera'], diffuse.inputs['Color'])
     _, warnings = export_material(export, mat)
-    assert warnings == [f"material 'Generated': output 'Generated' of node '{coords.name}' "
+    assert warnings == [f"material 'CameraCoords': output 'Camera' of node '{coords.name}' "
                         "(Texture Coordinate) is not supported; used 0"]

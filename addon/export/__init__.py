@@ -17,6 +17,7 @@ from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
 from .render_settings import warn_unsupported_settings
+from .shading import reads_texture_coords
 from .warning_log import WarningLog
 from .world import export_world
 
@@ -60,15 +61,18 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
 
     warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
-    arrays = geometry.bake()
+    translated = materials.translate(log)
+    arrays = geometry.bake(texture_coords=any(m.program is not None and reads_texture_coords(m.program)
+                                              for m in translated))
     return SceneData(
         positions=arrays['positions'],
         triangles=arrays['triangles'],
         normals=arrays['normals'],
         material_ids=arrays['material_ids'],
         uvs=arrays['uvs'],
+        texture_coords=arrays['texture_coords'],
         objects=arrays['objects'],
-        materials=materials.translate(log),
+        materials=translated,
         camera=camera,
         lights=lights,
         world=export_world(depsgraph.scene_eval.world, log),

@@ -26,6 +26,9 @@ class MeshArrays:
     uvs: np.ndarray | None    # (T, 3, 2) float32
     slots: np.ndarray         # (T,) int32 material slot per triangle
     used_slots: np.ndarray    # the distinct values of slots
+    # Blender's texture space (texspace_location, texspace_size): the box Generated
+    # coordinates map to [0, 1]; auto texture space makes it the mesh's bounds.
+    texspace: tuple = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
 
     @property
     def num_triangles(self) -> int:
@@ -80,7 +83,16 @@ def read_mesh(mesh) -> MeshArrays:
         uvs=uvs,
         slots=slots,
         used_slots=np.unique(slots),
+        texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
     )
+
+
+def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
+    """Cycles' Generated coordinates: the texture space box (location +- size) onto [0, 1];
+    a zero size maps its axis to 0.5, as in Cycles."""
+    loc, size = (np.asarray(v, np.float64) for v in texspace)
+    inv = np.divide(0.5, size, out=np.zeros(3), where=size != 0)
+    return (positions - loc) * inv + 0.5
 
 
 def _render_uv_layer(mesh):
@@ -148,8 +160,9 @@ class GeometryCollector:
             lut[s] = self.materials.id_of(mat)
         return lut
 
-    def bake(self) -> dict:
-        """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs, objects.
+    def bake(self, texture_coords: bool = False) -> dict:
+        """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs,
+        objects, and with `texture_coords` the per-vertex Object and Generated coordinates.
 
         Each mesh's local arrays are released once its instances are written.
         """
@@ -165,6 +178,7 @@ class GeometryCollector:
             'normals': np.empty((num_t, 3, 3), np.float32),
             'material_ids': np.empty(num_t, np.int32),
             'uvs': np.zeros((num_t, 3, 2), np.float32) if has_uvs else None,
+            'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
             'objects': [],
         }
         v0 = t0 = 0
@@ -221,6 +235,11 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
     normals = normals.reshape(k, nt, 3, 3)
 
     np.add(mesh.triangles, (v0 + nv * np.arange(k, dtype=np.int32))[:, None, None], out=triangles)
+    if out['texture_coords'] is not None:
+        # Object and Generated coordinates are the mesh's, the same for every instance.
+        coords = out['texture_coords'][v0:v0 + k * nv].reshape(k, nv, 6)
+        coords[:, :, :3] = mesh.positions
+        coords[:, :, 3:] = generated_coords(mesh.positions, mesh.texspace)
     if uvs is not None and mesh.uvs is not None:
         uvs[:] = mesh.uvs
 

@@ -38,20 +38,23 @@ struct PyScene {
     In<float> positions, normals;
     nb::object world_texture;  // an ImageTexture or None; the environment borrows it
     In<int32_t> triangles, material_ids;
-    In<float> uvs;
+    In<float> uvs, texture_coords;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
-            In<int32_t> material_ids_, In<float> uvs_, std::vector<MaterialDesc> materials,
+            In<int32_t> material_ids_, In<float> uvs_, In<float> texture_coords_,
+            std::vector<MaterialDesc> materials,
             In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
             nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
             bool splat_filter)
         : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
-          material_ids(material_ids_), uvs(uvs_) {
+          material_ids(material_ids_), uvs(uvs_), texture_coords(texture_coords_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
         require_size(material_ids, T, "material_ids");
         if (uvs.size() != 0) require_size(uvs, 6 * T, "uvs");
+        if (texture_coords.size() != 0)
+            require_size(texture_coords, 2 * positions.size(), "texture_coords");
         if (lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
         size_t num_lights = lights.size() / kLightRecord;
@@ -71,6 +74,7 @@ struct PyScene {
         scene.normals = normals.data();
         scene.material_ids = material_ids.data();
         scene.uvs = uvs.size() ? uvs.data() : nullptr;
+        scene.texture_coords = texture_coords.size() ? texture_coords.data() : nullptr;
         scene.num_triangles = int(T);
         scene.camera = camera;
         const ImageTexture* map = world_texture.is_none() ? nullptr : &nb::cast<const ImageTexture&>(world_texture);
@@ -153,10 +157,11 @@ NB_MODULE(_core, m) {
     bind_materials(m);
 
     nb::class_<PyScene>(m, "Scene")
-        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, std::vector<MaterialDesc>,
+        .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>,
+                      std::vector<MaterialDesc>,
                       In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
-             nb::arg("uvs"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("uvs"), nb::arg("texture_coords"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)

@@ -172,6 +172,12 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
             dpdv_uv = (e2 * du1 - e1 * du2) / det;
         }
     }
+    if (scene.texture_coords) {
+        for (int k = 0; k < 3; ++k)
+            sp.texture_coords[k] = scene.texture_coords + 6 * size_t(scene.triangles[3 * size_t(hit.triangle) + k]);
+        sp.b1 = hit.b1;
+        sp.b2 = hit.b2;
+    }
     // The UV tangent frame (per triangle; Cycles interpolates MikkTSpace tangents instead).
     Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
     float t_len = length(t);
@@ -196,6 +202,14 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
             Vec3 gu = cross(dpdv_uv, n) / nn, gv = cross(n, dpdu_uv) / nn;
             sp.du_dx = dot(sp.dp_dx, gu); sp.dv_dx = dot(sp.dp_dx, gv);
             sp.du_dy = dot(sp.dp_dy, gu); sp.dv_dy = dot(sp.dp_dy, gv);
+        }
+        // Barycentric steps: the dual basis of the triangle's edges (e1, e2).
+        Vec3 ne = cross(e1, e2);
+        float ne2 = dot(ne, ne);
+        if (scene.texture_coords && ne2 > 0.f) {
+            Vec3 g1 = cross(e2, ne) / ne2, g2 = cross(ne, e1) / ne2;
+            sp.db1_dx = dot(sp.dp_dx, g1); sp.db2_dx = dot(sp.dp_dx, g2);
+            sp.db1_dy = dot(sp.dp_dy, g1); sp.db2_dy = dot(sp.dp_dy, g2);
         }
     }
     return sp;

@@ -7,6 +7,7 @@
 #include <array>
 
 #include "material.h"
+#include "procedural_mode.h"
 #include "shading_program.h"
 
 namespace nb = nanobind;
@@ -31,7 +32,9 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(Op, ColorConvert) TEMPERA_VALUE(Op, Luminance) TEMPERA_VALUE(Op, Smoothstep)
         TEMPERA_VALUE(Op, Ramp) TEMPERA_VALUE(Op, Curves) TEMPERA_VALUE(Op, Input)
         TEMPERA_VALUE(Op, Fresnel) TEMPERA_VALUE(Op, LayerWeight) TEMPERA_VALUE(Op, Bump)
-        TEMPERA_VALUE(Op, NormalMap) TEMPERA_VALUE(Op, ImageTexture);
+        TEMPERA_VALUE(Op, NormalMap) TEMPERA_VALUE(Op, ImageTexture)
+        TEMPERA_VALUE(Op, Checker) TEMPERA_VALUE(Op, Gradient) TEMPERA_VALUE(Op, Noise)
+        TEMPERA_VALUE(Op, Voronoi) TEMPERA_VALUE(Op, Wave);
     nb::enum_<MathOp>(m, "MathOp")
         TEMPERA_VALUE(MathOp, ADD) TEMPERA_VALUE(MathOp, SUBTRACT) TEMPERA_VALUE(MathOp, MULTIPLY)
         TEMPERA_VALUE(MathOp, DIVIDE) TEMPERA_VALUE(MathOp, MULTIPLY_ADD) TEMPERA_VALUE(MathOp, POWER)
@@ -70,7 +73,21 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(InputKind, UV) TEMPERA_VALUE(InputKind, BACKFACING)
         TEMPERA_VALUE(InputKind, IS_CAMERA_RAY) TEMPERA_VALUE(InputKind, RAY_DEPTH)
         TEMPERA_VALUE(InputKind, RAY_LENGTH) TEMPERA_VALUE(InputKind, TANGENT)
-        TEMPERA_VALUE(InputKind, REFLECTION);
+        TEMPERA_VALUE(InputKind, REFLECTION) TEMPERA_VALUE(InputKind, GENERATED)
+        TEMPERA_VALUE(InputKind, OBJECT);
+    // The procedural texture nodes' settings as an instruction mode (procedural_mode.h); the
+    // enums are those of _core.procedural.
+    m.def("noise_mode", [](int dimensions, procedural::NoiseType type, bool normalize, bool color) {
+        return NoiseMode{dimensions, type, normalize, color}.encode();
+    }, nb::arg("dimensions"), nb::arg("type"), nb::arg("normalize"), nb::arg("color"));
+    m.def("voronoi_mode", [](int dimensions, procedural::VoronoiFeature feature,
+                             procedural::VoronoiMetric metric, bool normalize) {
+        return VoronoiMode{dimensions, feature, metric, normalize}.encode();
+    }, nb::arg("dimensions"), nb::arg("feature"), nb::arg("metric"), nb::arg("normalize"));
+    m.def("wave_mode", [](procedural::WaveType type, procedural::WaveBandsDirection bands,
+                          procedural::WaveRingsDirection rings, procedural::WaveProfile profile) {
+        return WaveMode{type, bands, rings, profile}.encode();
+    }, nb::arg("type"), nb::arg("bands_direction"), nb::arg("rings_direction"), nb::arg("profile"));
     nb::enum_<NormalSpace>(m, "NormalSpace")
         TEMPERA_VALUE(NormalSpace, TANGENT) TEMPERA_VALUE(NormalSpace, WORLD);
     nb::enum_<LobeKind>(m, "LobeKind")

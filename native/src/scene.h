@@ -45,6 +45,9 @@ struct Scene {
     const float* normals = nullptr;     // 9 floats per triangle
     const int32_t* material_ids = nullptr;
     const float* uvs = nullptr;         // 6 floats per triangle (u, v per corner), or none
+    // 6 floats per vertex (object xyz, generated xyz), or none: exported only when some
+    // material reads the Object or Generated texture coordinates.
+    const float* texture_coords = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;

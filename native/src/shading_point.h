@@ -21,6 +21,11 @@ struct ShadingPoint {
     float du_dx = 0, dv_dx = 0, du_dy = 0, dv_dy = 0;
     Vec3 uv_tangent;     // unit tangent along +u of the UV map, for tangent-space normal maps
     float uv_sign = 1;   // handedness of the UV map on this triangle (bitangent sign)
+    // Object and Generated coordinates: the triangle's three corners (6 floats each: object
+    // xyz, generated xyz), only when the scene exported them (some program reads them);
+    // interpolated at the barycentrics (b1, b2), moved by db*_dx / db*_dy for bump.
+    const float* texture_coords[3] = {nullptr, nullptr, nullptr};
+    float b1 = 0, b2 = 0, db1_dx = 0, db2_dx = 0, db1_dy = 0, db2_dy = 0;
 };
 
 }  // namespace tempera

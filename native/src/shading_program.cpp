@@ -3,6 +3,8 @@
 #include <stdexcept>
 
 #include "color_ops.h"
+#include "procedural/checker_texture.h"
+#include "procedural_mode.h"
 
 namespace tempera {
 
@@ -64,6 +66,11 @@ Signature signature(const Instruction& in) {
         case Op::Bump: return {3, 3, 2, 3, true};
         case Op::NormalMap: return {3, 1, 3, 0, true};
         case Op::ImageTexture: return {4, 3, 0, 0, true};  // never folded: it reads a texture
+        case Op::Checker: return {1, 3, 1, 0};
+        case Op::Gradient: return {1, 3, 0, 0};
+        case Op::Noise: return {4, 3, 8, 0};
+        case Op::Voronoi: return {9, 3, 8, 0};
+        case Op::Wave: return {1, 3, 6, 0};
         case Op::Count: break;
     }
     return {};
@@ -79,6 +86,10 @@ int mode_count(Op op) {
         case Op::NormalMap: return int(NormalSpace::Count);
         case Op::Smoothstep: case Op::Bump: return 2;
         case Op::ImageTexture: return 512;
+        case Op::Gradient: return kGradientModes;
+        case Op::Noise: return NoiseMode::kCount;
+        case Op::Voronoi: return VoronoiMode::kCount;
+        case Op::Wave: return WaveMode::kCount;
         default: return 1;
     }
 }
@@ -266,6 +277,16 @@ void read_input(const ShadingPoint& sp, InputKind kind, int variant, float* dst)
         case InputKind::RAY_LENGTH: dst[0] = sp.ray_length; return;
         case InputKind::TANGENT: store3(dst, safe_normalize(sp.dpdu)); return;
         case InputKind::REFLECTION: store3(dst, sp.ns * (2.f * dot(sp.ns, sp.wo)) - sp.wo); return;
+        case InputKind::OBJECT: case InputKind::GENERATED: {
+            if (!sp.texture_coords[0]) { store3(dst, Vec3(0.f)); return; }
+            int k = kind == InputKind::OBJECT ? 0 : 3;
+            float b1 = sp.b1 + (variant == 1 ? sp.db1_dx : variant == 2 ? sp.db1_dy : 0.f);
+            float b2 = sp.b2 + (variant == 1 ? sp.db2_dx : variant == 2 ? sp.db2_dy : 0.f);
+            Vec3 c0 = load3(sp.texture_coords[0] + k), c1 = load3(sp.texture_coords[1] + k),
+                 c2 = load3(sp.texture_coords[2] + k);
+            store3(dst, c0 * (1.f - b1 - b2) + c1 * b1 + c2 * b2);
+            return;
+        }
         case InputKind::Count: break;
     }
 }
@@ -363,6 +384,38 @@ void execute(const Instruction& in, const ShadingPoint& sp, const float* tables,
         case Op::Bump: store3(d, bump(sp, a, b[0], b[1], load3(c), in.mode == 1)); return;
         case Op::NormalMap: store3(d, normal_map(sp, NormalSpace(in.mode), a[0], load3(b))); return;
         case Op::ImageTexture: image_lookup(in, *textures[in.c], a, d); return;
+        case Op::Checker: d[0] = procedural::checker_texture(load3(a), b[0]); return;
+        case Op::Gradient:
+            d[0] = procedural::gradient_texture(load3(a), procedural::GradientType(in.mode));
+            return;
+        case Op::Noise: {
+            NoiseMode m = NoiseMode::decode(in.mode);
+            procedural::NoiseParams q{m.dimensions, m.type, m.normalize, b[1], b[2], b[3], b[4],
+                                      b[5], b[6], b[7]};
+            procedural::NoiseResult n = procedural::noise_texture(load3(a), b[0], q, m.color);
+            d[0] = n.fac;
+            store3(d + 1, m.color ? n.color : Vec3(0.f));
+            return;
+        }
+        case Op::Voronoi: {
+            VoronoiMode m = VoronoiMode::decode(in.mode);
+            procedural::VoronoiParams q{m.dimensions, m.feature, m.metric, m.normalize, b[1],
+                                        b[2], b[3], b[4], b[5], b[6], b[7]};
+            procedural::VoronoiResult v = procedural::voronoi_texture(load3(a), b[0], q);
+            d[0] = v.distance;
+            store3(d + 1, v.color);
+            store3(d + 4, v.position);
+            d[7] = v.w;
+            d[8] = v.radius;
+            return;
+        }
+        case Op::Wave: {
+            WaveMode m = WaveMode::decode(in.mode);
+            procedural::WaveParams q{m.type, m.bands, m.rings, m.profile, b[0], b[1], b[2], b[3],
+                                     b[4], b[5]};
+            d[0] = procedural::wave_texture(load3(a), q);
+            return;
+        }
         case Op::Count: return;
     }
 }
@@ -388,6 +441,10 @@ void ShadingProgram::validate(const std::string& owner) const {
     for (const Instruction& in : code) {
         if (int(in.op) < 0 || in.op >= Op::Count) fail("unknown opcode");
         if (in.mode < 0 || in.mode >= mode_count(in.op)) fail("unknown operation mode");
+        if ((in.op == Op::Noise && !NoiseMode::decode(in.mode).valid()) ||
+            (in.op == Op::Voronoi && !VoronoiMode::decode(in.mode).valid()) ||
+            (in.op == Op::Wave && !WaveMode::decode(in.mode).valid()))
+            fail("unknown texture setting");
         Signature s = signature(in);
         if (s.a_literal) {
             if (in.a < 0 || in.a > 2) fail("an input variant is out of range");

@@ -47,6 +47,17 @@ enum class Op : int32_t {
     NormalMap,       // dst3 = normal from colour b3 at strength a1 in space[mode]
     ImageTexture,    // dst4 = textures[c] at uv a3; mode = interpolation | extension << 4,
                      //        | 256 to unassociate alpha (when the node's Alpha is used)
+    // The procedural textures (native/src/procedural): a3 the vector, b the node's scalar
+    // inputs in one register block; the node's settings are packed into mode (see
+    // procedural_mode.h for the layouts).
+    Checker,         // dst1 = Fac (b1 scale)
+    Gradient,        // dst1 = Fac; mode = gradient type
+    Noise,           // dst4 = (Fac, Color); b8 = w, scale, detail, roughness, lacunarity,
+                     //        offset, gain, distortion
+    Voronoi,         // dst9 = (Distance, Color, Position, W, Radius); b8 = w, scale, detail,
+                     //        roughness, lacunarity, smoothness, exponent, randomness
+    Wave,            // dst1 = Fac; b6 = scale, distortion, detail, detail scale,
+                     //        detail roughness, phase
     Count
 };
 
@@ -95,6 +106,8 @@ enum class InputKind : int32_t {
     RAY_LENGTH,     // 1
     TANGENT,        // 3: Cycles' default tangent (normalised dPdu)
     REFLECTION,     // 3: the mirror direction of wo about the normal
+    GENERATED,      // 3: the object-space position in the mesh's texture space ([0, 1] box)
+    OBJECT,         // 3: the object-space position
     Count
 };
 

@@ -118,9 +118,12 @@ class NativeScene:
         uvs = (np.zeros(0, np.float32) if data.uvs is None
                else np.ascontiguousarray(data.uvs, np.float32).reshape(-1))
         self.uvs = uvs    # the core borrows it
+        self.texture_coords = (np.zeros(0, np.float32) if data.texture_coords is None
+                               else np.ascontiguousarray(data.texture_coords, np.float32).reshape(-1))
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
-            material_ids=data.material_ids, uvs=uvs, materials=materials,
+            material_ids=data.material_ids, uvs=uvs, texture_coords=self.texture_coords,
+            materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), world=world_record(data.world),
             world_texture=data.world.texture,

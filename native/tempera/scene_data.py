@@ -145,6 +145,9 @@ class SceneData:
     lights: list = field(default_factory=list)  # [Light]
     world: World | tuple = (0.0, 0.0, 0.0)    # a World, or a constant background radiance
     uvs: np.ndarray | None = None             # (T, 3, 2) float32, optional
+    # (V, 6) float32 per vertex: object-space xyz, then Generated xyz; only when a material
+    # reads the Object or Generated texture coordinates (else those read 0).
+    texture_coords: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -184,6 +187,12 @@ class SceneData:
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)
         self.material_ids = np.ascontiguousarray(self.material_ids, np.int32).reshape(-1)
         T = self.num_triangles
+        if self.texture_coords is not None:
+            self.texture_coords = np.ascontiguousarray(self.texture_coords, np.float32).reshape(-1, 6)
+            if len(self.texture_coords) != len(self.positions):
+                raise SceneError("texture_coords need one row per vertex")
+            if not np.isfinite(self.texture_coords).all():
+                raise SceneError("an Object or Generated texture coordinate is NaN or infinite")
         if self.normals.shape[0] != T or self.material_ids.shape[0] != T:
             raise SceneError("normals and material ids need one entry per triangle")
         if T and (self.triangles.min() < 0 or self.triangles.max() >= len(self.positions)):

@@ -12,7 +12,15 @@ from .closures import GREY, ClosureCompiler
 from .graph import active_output, source
 from .values import ValueCompiler
 
-__all__ = ["translate_material", "GREY"]
+__all__ = ["translate_material", "reads_texture_coords", "GREY"]
+
+
+def reads_texture_coords(program) -> bool:
+    """Whether a program reads the Object or Generated coordinates, which the geometry then
+    exports per vertex (scenes without them do not pay for them)."""
+    from tempera import _core
+    kinds = (_core.InputKind.GENERATED.value, _core.InputKind.OBJECT.value)
+    return any(i[0] == _core.Op.Input and i[1] in kinds for i in program.code)
 
 
 def translate_material(mat, log) -> Material:

@@ -144,7 +144,23 @@ class ValueCompiler:
         kind = getattr(_core.InputKind, kind)
         width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH') else 3
         return self.p.emit(Op.Input, width, mode=kind, widths=(0, 0, 0), reads_point=True,
-                           literal_a=variant if kind.name in ('POSITION', 'UV') else 0)
+                           literal_a=variant if kind.name in self.OFFSET_INPUTS else 0)
+
+    OFFSET_INPUTS = ('POSITION', 'UV', 'GENERATED', 'OBJECT')   # move with the bump offsets
+
+    def pack(self, values):
+        """Scalars as one block of consecutive registers (a texture's inputs)."""
+        if not any(isinstance(v, Reg) for v in values):
+            return self.p.const(tuple(values), len(values))
+        values = list(values) + [0.0] * (-len(values) % 3)
+        for v in values:
+            self.p.reg(v, 1)       # store the constants first: the Combines below are then adjacent
+        first = None
+        for i in range(0, len(values), 3):
+            r = self.p.emit(Op.Combine, 3, *values[i:i + 3])
+            first = r.index if first is None else first
+            assert r.index == first + i
+        return Reg(first, len(values), True)
 
     # Nodes
 
@@ -340,8 +356,87 @@ class ValueCompiler:
     # Inputs
 
     def node_tex_coord(self, node, context, variant):
-        # Unlisted outputs (Generated, Object, Normal, Camera, Window) warn in value().
-        return {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
+        # Unlisted outputs (Normal, Camera, Window) warn in value().
+        if node.object is not None and node.outputs['Object'].is_linked:
+            self.warn(f"Texture Coordinate {where(node, context)}: the Object output relative to "
+                      f"object '{node.object.name}' is not supported; used the shaded object's own")
+        return {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION'),
+                'Generated': self.input('GENERATED', variant),
+                'Object': self.input('OBJECT', variant)}
+
+    # Procedural textures (native/src/procedural; the opcodes take the vector and one block
+    # of the node's scalar inputs, the settings packed by the core's *_mode functions)
+
+    def _texture_vector(self, node, context, variant):
+        """The Vector input; unlinked, Cycles' default: the Generated coordinates."""
+        self._check_texture_mapping(node, context)
+        if self.linked(node.inputs['Vector'], context):
+            return self._in(node, 'Vector', context, variant)
+        return self.input('GENERATED', variant)
+
+    def _check_texture_mapping(self, node, context):
+        m = getattr(node, 'texture_mapping', None)
+        if m is None:
+            return
+        identity = (tuple(m.translation) == (0, 0, 0) and tuple(m.rotation) == (0, 0, 0)
+                    and tuple(m.scale) == (1, 1, 1) and not m.use_min and not m.use_max
+                    and (m.mapping_x, m.mapping_y, m.mapping_z) == ('X', 'Y', 'Z'))
+        if not identity:
+            self.warn(f"{node.bl_label} {where(node, context)}: its Texture Mapping panel is not "
+                      f"supported; used the identity mapping (a Mapping node is)")
+
+    def _scalars(self, node, names, context, variant):
+        return self.pack([self._in(node, k, context, variant) for k in names])
+
+    def node_tex_checker(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        fac = self.p.emit(Op.Checker, 1, v, self._in(node, 'Scale', context, variant), widths=(3, 1))
+        color = self.mix_vec(fac, self._in(node, 'Color2', context, variant),
+                             self._in(node, 'Color1', context, variant))
+        return {'Fac': fac, 'Color': color}
+
+    def node_tex_gradient(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        mode = getattr(_core.procedural.GradientType, node.gradient_type).value
+        fac = self.p.emit(Op.Gradient, 1, v, mode=mode, widths=(3, 0, 0))
+        return {'Fac': fac, 'Color': self.p.emit(Op.Splat, 3, fac, widths=(1,))}
+
+    def node_tex_noise(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('W', 'Scale', 'Detail', 'Roughness', 'Lacunarity', 'Offset',
+                                     'Gain', 'Distortion'), context, variant)
+        mode = _core.noise_mode(int(node.noise_dimensions[0]),
+                                getattr(_core.procedural.NoiseType, node.noise_type),
+                                bool(node.normalize), node.outputs['Color'].is_linked)
+        r = self.p.emit(Op.Noise, 4, v, Reg(block.index, 8, block.varying), mode=mode,
+                        widths=(3, 8, 0))
+        return {'Fac': r.lane(0), 'Color': Reg(r.index + 1, 3, r.varying)}
+
+    def node_tex_voronoi(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('W', 'Scale', 'Detail', 'Roughness', 'Lacunarity',
+                                     'Smoothness', 'Exponent', 'Randomness'), context, variant)
+        mode = _core.voronoi_mode(int(node.voronoi_dimensions[0]),
+                                  getattr(_core.procedural.VoronoiFeature, node.feature),
+                                  getattr(_core.procedural.VoronoiMetric, node.distance),
+                                  bool(node.normalize))
+        r = self.p.emit(Op.Voronoi, 9, v, Reg(block.index, 8, block.varying), mode=mode,
+                        widths=(3, 8, 0))
+        return {'Distance': r.lane(0), 'Color': Reg(r.index + 1, 3, r.varying),
+                'Position': Reg(r.index + 4, 3, r.varying), 'W': r.lane(7), 'Radius': r.lane(8)}
+
+    def node_tex_wave(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('Scale', 'Distortion', 'Detail', 'Detail Scale',
+                                     'Detail Roughness', 'Phase Offset'), context, variant)
+        p = _core.procedural
+        mode = _core.wave_mode(getattr(p.WaveType, node.wave_type),
+                               getattr(p.WaveBandsDirection, node.bands_direction),
+                               getattr(p.WaveRingsDirection, node.rings_direction),
+                               getattr(p.WaveProfile, node.wave_profile))
+        fac = self.p.emit(Op.Wave, 1, v, Reg(block.index, 6, block.varying), mode=mode,
+                          widths=(3, 6, 0))
+        return {'Fac': fac, 'Color': self.p.emit(Op.Splat, 3, fac, widths=(1,))}
 
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
@@ -496,4 +591,9 @@ HANDLERS = {
     'BUMP': ValueCompiler.node_bump,
     'NORMAL_MAP': ValueCompiler.node_normal_map,
     'TEX_IMAGE': ValueCompiler.node_image_texture,
+    'TEX_CHECKER': ValueCompiler.node_tex_checker,
+    'TEX_GRADIENT': ValueCompiler.node_tex_gradient,
+    'TEX_NOISE': ValueCompiler.node_tex_noise,
+    'TEX_VORONOI': ValueCompiler.node_tex_voronoi,
+    'TEX_WAVE': ValueCompiler.node_tex_wave,
 }

@@ -1,0 +1,121 @@
+"""Procedural texture nodes in a material, against Cycles: one small scene per texture.
+
+The scenes are those of test_graph_cycles.py (a floor and a smooth sphere under a sky, a
+Diffuse BSDF driven by the graph), rendered by both, with the per-channel image means
+compared within K standard errors of their difference. Most textures read their default
+coordinates (Generated), the others the Object coordinates, so both are tested through the
+exporter too; one drives a Bump node, which evaluates the texture at offset points.
+test_procedural_cycles.py checks the texture functions themselves pixel for pixel.
+"""
+import numpy as np
+import pytest
+
+from test_graph_cycles import K, compare, diffuse_driven_by, link, new_material, output
+
+
+def texture_material(name, kind, settings=None, inputs=None, out='Color', coords=None):
+    mat, t = new_material(name)
+    tex = t.nodes.new(kind)
+    for key, value in (settings or {}).items():
+        setattr(tex, key, value)
+    for key, value in (inputs or {}).items():
+        tex.inputs[key].default_value = value
+    if coords is not None:
+        link(t, t.nodes.new('ShaderNodeTexCoord').outputs[coords], tex.inputs['Vector'])
+    diffuse_driven_by(t, tex.outputs[out])
+    return mat, t, tex
+
+
+def checker_material():
+    mat, t, tex = texture_material("Checker", 'ShaderNodeTexChecker', inputs={
+        'Scale': 3.0, 'Color1': (0.9, 0.2, 0.1, 1), 'Color2': (0.1, 0.3, 0.8, 1)})
+    return mat
+
+
+def noise_material():
+    mat, t, tex = texture_material("Noise", 'ShaderNodeTexNoise', settings={'noise_dimensions': '4D'},
+                                   inputs={'Scale': 4.0, 'Detail': 3.0, 'Distortion': 0.5, 'W': 0.3})
+    return mat
+
+
+def ridged_noise_material():
+    mat, t, tex = texture_material("Ridged", 'ShaderNodeTexNoise', out='Fac', coords='Object',
+                                   settings={'noise_type': 'RIDGED_MULTIFRACTAL', 'noise_dimensions': '2D'},
+                                   inputs={'Scale': 2.0, 'Detail': 2.0, 'Offset': 1.0, 'Gain': 2.0})
+    return mat
+
+
+def voronoi_material():
+    mat, t, tex = texture_material("Voronoi", 'ShaderNodeTexVoronoi', inputs={'Scale': 6.0})
+    return mat
+
+
+def voronoi_edge_material():
+    mat, t, tex = texture_material("VoronoiEdge", 'ShaderNodeTexVoronoi', out='Distance', coords='Object',
+                                   settings={'feature': 'DISTANCE_TO_EDGE', 'voronoi_dimensions': '2D'},
+                                   inputs={'Scale': 3.0})
+    return mat
+
+
+def gradient_material():
+    mat, t, tex = texture_material("Gradient", 'ShaderNodeTexGradient', out='Color', coords='Object',
+                                   settings={'gradient_type': 'SPHERICAL'})
+    return mat
+
+
+def wave_material():
+    mat, t, tex = texture_material("Wave", 'ShaderNodeTexWave', out='Fac',
+                                   settings={'wave_type': 'RINGS', 'rings_direction': 'SPHERICAL',
+                                             'wave_profile': 'SAW'},
+                                   inputs={'Scale': 3.0, 'Distortion': 2.0})
+    return mat
+
+
+def noise_bump_material():
+    # Low frequency on purpose: with Scale 6 and Distance 0.2 Tempera's bump is 4% bright
+    # against Cycles whether the noise reads Generated, Object or Position (measured), so
+    # that is the bump's finite-difference step (Cycles takes it from ray differentials),
+    # not the coordinates this test is about.
+    mat, t = new_material("NoiseBump")
+    tex = t.nodes.new('ShaderNodeTexNoise')
+    tex.inputs['Scale'].default_value = 2.0
+    tex.inputs['Detail'].default_value = 0.0
+    bump = t.nodes.new('ShaderNodeBump')
+    bump.inputs['Distance'].default_value = 0.1
+    link(t, tex.outputs['Fac'], bump.inputs['Height'])
+    d = t.nodes.new('ShaderNodeBsdfDiffuse')
+    link(t, d.outputs[0], output(t))
+    link(t, bump.outputs['Normal'], d.inputs['Normal'])
+    return mat
+
+
+FAMILIES = [checker_material, noise_material, ridged_noise_material, voronoi_material,
+            voronoi_edge_material, gradient_material, wave_material, noise_bump_material]
+
+
+@pytest.mark.parametrize("make", FAMILIES, ids=lambda f: f.__name__)
+def test_procedural_texture_matches_cycles(make, tmp_path):
+    z, report, data, _ = compare(make, tmp_path)
+    assert data.warnings == [], data.warnings
+    assert np.all(np.abs(z) < K), report
+
+
+def linear_gradient_material():
+    mat, t, tex = texture_material("LinearGradient", 'ShaderNodeTexGradient', out='Fac')
+    return mat
+
+
+def test_the_comparison_fails_without_the_texture_space(tmp_path):
+    """Negative control: Generated read as the unnormalised Object coordinates (the texture
+    space ignored) is far outside the tolerance on the same scene, which matches."""
+    from tempera import _core
+    from test_graph_cycles import render_tempera
+    z, report, data, (_, c_mean, c_se, _) = compare(linear_gradient_material, tmp_path)
+    assert np.all(np.abs(z) < K), report
+    code = data.materials[0].program.code
+    for i, ins in enumerate(code):
+        if ins[0] == _core.Op.Input and ins[1] == _core.InputKind.GENERATED.value:
+            code[i] = (ins[0], _core.InputKind.OBJECT.value, *ins[2:])
+    t_mean, t_se, _ = render_tempera(None, data)
+    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
+    assert np.any(np.abs(z) > 4 * K), z
