@@ -1,5 +1,10 @@
 """Procedural textures against Cycles, pixel for pixel, at 1-spp camera rays.
 
+Each case checks two things against the same Cycles image: the texture function (the
+test-only vectorised evaluator) and the node as the exporter compiles it (values.py's
+translation into a shading program, run by the core at the same points with those points as
+the Object coordinates), so every node setting and output is tested through the exporter.
+
 Cycles renders a tilted plane (so z varies too) whose Emission is fed by one texture
 output, through cycles_probe.py: one ray per pixel, within 0.005 px of its centre (the
 pixel filter is 0.01 px wide). W, where the texture has it, is the object's y. Tempera's
@@ -42,7 +47,8 @@ def cycles_vs_tempera(build, output, evaluate):
 
     centre = probe.points()
     delta = JITTER * probe.size / N
-    values = []
+    graph = compiled_graph(probe)
+    values, compiled = [], []
     for dx, dy in [(0.0, 0.0), (-delta, -delta), (delta, -delta), (-delta, delta), (delta, delta)]:
         p = centre.copy()
         p[..., 0] += dx
@@ -50,12 +56,40 @@ def cycles_vs_tempera(build, output, evaluate):
         p[..., 2] = probe.plane_z(p[..., 0], p[..., 1])
         xyzw = np.concatenate([p, p[..., 1:2]], axis=-1).reshape(-1, 4).astype(np.float32)
         values.append(evaluate(xyzw).reshape(N, N, -1))
+        compiled.append(graph(xyzw[:, :3]).reshape(N, N, 3))
     values = np.array(values)
     ours = values[0]
     theirs = cycles[..., :ours.shape[-1]]
     slack = ROUNDING * (1.0 + np.abs(ours))
     outside = (theirs < values.min(axis=0) - slack) | (theirs > values.max(axis=0) + slack)
-    return int(outside.any(axis=-1).sum()), float(np.abs(theirs - ours).max())
+    compiled = np.array(compiled)
+    slack3 = ROUNDING * (1.0 + np.abs(compiled[0]))
+    outside_graph = (cycles < compiled.min(axis=0) - slack3) | (cycles > compiled.max(axis=0) + slack3)
+    # The worse of the two: the evaluator's, and the exported node's.
+    outside_count = max(int(outside.any(axis=-1).sum()), int(outside_graph.any(axis=-1).sum()))
+    return outside_count, float(np.abs(theirs - ours).max())
+
+
+def compiled_graph(probe):
+    """f(points) -> the probe's Emission colour as the exporter compiles the node graph and the
+    core runs it, with the points as the Object coordinates (the probe's plane is unmoved)."""
+    from addon.export.shading.values import ValueCompiler
+    from addon.export.warning_log import WarningLog
+    from tempera.shading import Program, Reg
+
+    program, log = Program(), WarningLog()
+    color = ValueCompiler(program, "material 'probe'", log).value(probe.emission.inputs["Color"])
+    assert log.messages == [], log.messages
+    assert isinstance(color, Reg)
+    core = program.to_core()
+
+    def run(points):
+        out = np.empty((len(points), 3))
+        for i, p in enumerate(points.astype(np.float64)):
+            regs, _ = _core.run_program(core, texture_coords=(*p, 0.0, 0.0, 0.0))
+            out[i] = regs[color.index:color.index + 3]
+        return out
+    return run
 
 
 def set_inputs(node, values):

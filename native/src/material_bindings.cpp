@@ -151,7 +151,7 @@ void bind_materials(nb::module_& m) {
     m.def("run_program",
           [](ShadingProgram program, std::array<float, 3> p, std::array<float, 3> normal,
              std::array<float, 3> wo, std::array<float, 2> uv, bool backfacing, int depth,
-             float step) {
+             float step, std::array<float, 6> texture_coords) {
               program.validate("run_program");
               program.fold();
               ShadingPoint sp;
@@ -166,6 +166,8 @@ void bind_materials(nb::module_& m) {
               sp.uv_tangent = f.s;
               sp.dp_dx = f.s * step;
               sp.dp_dy = f.t * step;
+              // The same Object and Generated coordinates at all three corners (no bump change).
+              for (auto& corner : sp.texture_coords) corner = texture_coords.data();
               std::vector<float> regs = program.registers;
               program.run(sp, regs.data());
               return nb::make_tuple(regs, program.code.size());
@@ -174,8 +176,10 @@ void bind_materials(nb::module_& m) {
           nb::arg("normal") = std::array<float, 3>{0, 0, 1},
           nb::arg("wo") = std::array<float, 3>{0, 0, 1}, nb::arg("uv") = std::array<float, 2>{0, 0},
           nb::arg("backfacing") = false, nb::arg("depth") = 0, nb::arg("step") = 1e-3f,
+          nb::arg("texture_coords") = std::array<float, 6>{0, 0, 0, 0, 0, 0},
           "Folds and runs a program at a shading point with the given inputs (the bump offsets "
-          "are `step` along the normal's tangent frame, with no UV change): (registers, "
+          "are `step` along the normal's tangent frame, with no UV change; texture_coords are the "
+          "Object then Generated coordinates): (registers, "
           "instructions left after folding). A test hook.");
 }
 

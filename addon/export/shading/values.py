@@ -370,7 +370,10 @@ class ValueCompiler:
     def _texture_vector(self, node, context, variant):
         """The Vector input; unlinked, Cycles' default: the Generated coordinates."""
         self._check_texture_mapping(node, context)
-        if self.linked(node.inputs['Vector'], context):
+        vector = socket(node.inputs, 'Vector')
+        if not vector.enabled:
+            return (0.0, 0.0, 0.0)             # 1D noise and Voronoi read only W
+        if self.linked(vector, context):
             return self._in(node, 'Vector', context, variant)
         return self.input('GENERATED', variant)
 
