@@ -853,3 +853,39 @@ def test_unsupported_output_of_a_supported_node_warns(scene, export):
     _, warnings = export_material(export, mat)
     assert warnings == [f"material 'CameraCoords': output 'Camera' of node '{coords.name}' "
                         "(Texture Coordinate) is not supported; used 0"]
+
+
+def test_object_and_generated_coordinates_of_instances(scene, export):
+    """Two objects sharing one mesh, each moved, turned and scaled: every vertex carries the
+    mesh's own position (Object) and its place in the mesh's texture space (Generated)."""
+    add_camera()
+    mat, _ = shader_material("Noisy", 'ShaderNodeBsdfDiffuse')
+    noise = mat.node_tree.nodes.new('ShaderNodeTexNoise')      # its default vector: Generated
+    mat.node_tree.links.new(noise.outputs['Fac'], mat.node_tree.nodes['Diffuse BSDF'].inputs['Roughness'])
+    verts = [(x * 0.5 + 1.0, y * 2.0, z * 0.25 - 3.0) for x, y, z in CUBE_VERTS]   # off-centre box
+    a = add_mesh("A", verts=verts, materials=[mat])
+    b = bpy.data.objects.new("B", a.data)
+    bpy.context.scene.collection.objects.link(b)
+    a.location, a.rotation_euler = (1, 2, 3), (0.3, 0, 1.0)
+    b.location, b.scale = (-4, 0, 1), (2, 3, -1)           # mirrored too
+    sd = export()
+    assert sd.warnings == []
+    assert sd.texture_coords is not None and sd.texture_coords.shape == (len(sd.positions), 6)
+    per_vertex = sd.texture_coords
+    for name, first, count in sd.objects:
+        ob = bpy.data.objects[name]
+        used = np.unique(sd.triangles[first:first + count])
+        world = np.c_[sd.positions[used], np.ones(len(used))]
+        local = (np.linalg.inv(np.array(ob.matrix_world)) @ world.T).T[:, :3]
+        np.testing.assert_allclose(per_vertex[used, :3], local, atol=1e-5)
+        lo, hi = np.min(verts, axis=0), np.max(verts, axis=0)   # auto texture space: the bounds
+        np.testing.assert_allclose(per_vertex[used, 3:], (local - lo) / (hi - lo), atol=1e-5)
+
+
+def test_scenes_without_generated_or_object_coordinates_do_not_export_them(scene, export):
+    add_camera()
+    mat, _ = shader_material("Plain", 'ShaderNodeBsdfDiffuse')
+    coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
+    mat.node_tree.links.new(coords.outputs['UV'], mat.node_tree.nodes['Diffuse BSDF'].inputs['Color'])
+    add_mesh("Cube", materials=[mat])
+    assert export().texture_coords is None

@@ -360,9 +360,12 @@ class ValueCompiler:
         if node.object is not None and node.outputs['Object'].is_linked:
             self.warn(f"Texture Coordinate {where(node, context)}: the Object output relative to "
                       f"object '{node.object.name}' is not supported; used the shaded object's own")
-        return {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION'),
-                'Generated': self.input('GENERATED', variant),
-                'Object': self.input('OBJECT', variant)}
+        out = {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
+        # Only when linked: reading them makes the scene export them (reads_texture_coords).
+        for name in ('Generated', 'Object'):
+            if node.outputs[name].is_linked:
+                out[name] = self.input(name.upper(), variant)
+        return out
 
     # Procedural textures (native/src/procedural; the opcodes take the vector and one block
     # of the node's scalar inputs, the settings packed by the core's *_mode functions)
