@@ -888,4 +888,5 @@ def test_scenes_without_generated_or_object_coordinates_do_not_export_them(scene
     coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
     mat.node_tree.links.new(coords.outputs['UV'], mat.node_tree.nodes['Diffuse BSDF'].inputs['Color'])
     add_mesh("Cube", materials=[mat])
-    assert export().texture_coords is None
+    sd = export()
+    assert sd.texture_coords is None and sd.instance_info is None and sd.triangle_instance is None

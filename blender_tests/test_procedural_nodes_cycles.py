@@ -119,3 +119,54 @@ def test_the_comparison_fails_without_the_texture_space(tmp_path):
     t_mean, t_se, _ = render_tempera(None, data)
     z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
     assert np.any(np.abs(z) > 4 * K), z
+
+
+def object_info_material():
+    mat, t = new_material("ObjectInfo")
+    info = t.nodes.new('ShaderNodeObjectInfo')
+    mix = t.nodes.new('ShaderNodeMix')
+    mix.data_type = 'RGBA'
+    link(t, info.outputs['Random'], mix.inputs['Factor'])
+    link(t, info.outputs['Color'], mix.inputs[6])                # A
+    scaled = t.nodes.new('ShaderNodeVectorMath')
+    scaled.operation = 'MULTIPLY_ADD'
+    link(t, info.outputs['Location'], scaled.inputs[0])
+    scaled.inputs[1].default_value = (0.8, 0.8, 0.8)
+    scaled.inputs[2].default_value = (0.4, 0.4, 0.4)
+    link(t, scaled.outputs[0], mix.inputs[7])                    # B
+    alpha = t.nodes.new('ShaderNodeMath')
+    alpha.operation = 'MULTIPLY'
+    link(t, info.outputs['Alpha'], alpha.inputs[0])
+    alpha.inputs[1].default_value = 0.5
+    d = diffuse_driven_by(t, mix.outputs[2])
+    link(t, alpha.outputs[0], d.inputs['Roughness'])
+    return mat
+
+
+def test_object_info_matches_cycles(tmp_path):
+    """Location, Color, Alpha and Random of two objects (each with its own colour) and two
+    instances of the sphere's mesh placed by a collection instance."""
+    import bpy
+    from test_graph_cycles import build_scene, render_cycles, render_tempera
+    sc = build_scene(object_info_material)
+    sc.objects["Plane"].color = (0.9, 0.3, 0.2, 0.6)
+    sphere = sc.objects["Sphere"]
+    sphere.color = (0.2, 0.5, 0.9, 1.0)
+    balls = bpy.data.collections.new("Balls")
+    ball = bpy.data.objects.new("Ball", sphere.data)
+    ball.scale = (0.4, 0.4, 0.4)
+    ball.color = (0.7, 0.9, 0.1, 0.3)
+    balls.objects.link(ball)
+    for name, location in (("BallsA", (-1.2, -0.6, 0.3)), ("BallsB", (1.3, -0.9, 0.3))):
+        empty = bpy.data.objects.new(name, None)
+        empty.instance_type, empty.instance_collection = 'COLLECTION', balls
+        empty.location = location
+        sc.collection.objects.link(empty)
+    c_mean, c_se = render_cycles(sc, tmp_path)
+    t_mean, t_se, data = render_tempera(sc)
+    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
+    report = f"Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, z {np.round(z, 2)}"
+    print(report)
+    assert data.warnings == [], data.warnings
+    assert data.instance_info is not None and len(data.instance_info) == 4
+    assert np.all(np.abs(z) < K), report

@@ -10,14 +10,14 @@ Object.visible_get() is not used: it answers for the viewport, not for the rende
 """
 import numpy as np
 
-from tempera import SceneData
+from tempera import SceneData, _core
 
 from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
 from .render_settings import warn_unsupported_settings
-from .shading import reads_texture_coords
+from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
 from .world import export_world
 
@@ -50,7 +50,10 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         objects[ob.name] = ob
         if ob.type == 'MESH':
             # Copy now: the iterator reuses this memory for the next instance.
-            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst))
+            # Cycles' Random: an instance's own id, else one hashed from the object's name.
+            random_id = inst.random_id if inst.is_instance else _core.object_random_id(ob.name)
+            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst),
+                         random_id)
         elif ob.type == 'LIGHT':
             light = export_light(ob, np.array(inst.matrix_world, np.float64), log)
             if light is not None:
@@ -62,8 +65,9 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
 
     warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
     translated = materials.translate(log)
-    arrays = geometry.bake(texture_coords=any(m.program is not None and reads_texture_coords(m.program)
-                                              for m in translated))
+    programs = [m.program for m in translated if m.program is not None]
+    arrays = geometry.bake(texture_coords=any(reads_inputs(p, TEXTURE_COORDS) for p in programs),
+                           instance_info=any(reads_inputs(p, OBJECT_INFO) for p in programs))
     return SceneData(
         positions=arrays['positions'],
         triangles=arrays['triangles'],
@@ -71,6 +75,8 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         material_ids=arrays['material_ids'],
         uvs=arrays['uvs'],
         texture_coords=arrays['texture_coords'],
+        triangle_instance=arrays['triangle_instance'],
+        instance_info=arrays['instance_info'],
         objects=arrays['objects'],
         materials=translated,
         camera=camera,

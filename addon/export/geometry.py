@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from tempera import _core
+
 # Instances of one mesh are transformed in batches of about this many triangles,
 # which bounds the float64 temporaries.
 BATCH_TRIANGLES = 1 << 20
@@ -107,6 +109,7 @@ class Instance(NamedTuple):
     matrix: np.ndarray        # (4, 4) float64 object to world
     material_lut: np.ndarray  # (max slot + 1,) int32: slot -> SceneData material id
     name: str
+    info: np.ndarray | None = None   # the Object Info row (_core.InstanceInfo columns)
 
 
 # Cycles' per-object ray visibility; Tempera renders every object visible to every ray.
@@ -122,8 +125,9 @@ class GeometryCollector:
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
 
-    def add(self, ob, matrix: np.ndarray, name: str) -> None:
-        """Record one evaluated mesh object (or instance of one) placed by `matrix`."""
+    def add(self, ob, matrix: np.ndarray, name: str, random_id: int = 0) -> None:
+        """Record one evaluated mesh object (or instance of one) placed by `matrix`;
+        `random_id` is the depsgraph instance's, which Object Info's Random derives from."""
         if _det3(matrix) == 0.0:
             return      # scaled to nothing: it cannot be seen (a common way to hide objects)
         mesh = ob.data
@@ -140,7 +144,7 @@ class GeometryCollector:
         if lut is None:
             lut = self._luts[lut_key] = self._material_lut(ob, arrays)
             self._check_object(ob)
-        self._instances[key].append(Instance(matrix, lut, name))
+        self._instances[key].append(Instance(matrix, lut, name, _instance_info(ob, matrix, random_id)))
 
     def _check_object(self, ob):
         hidden = [flag for flag in RAY_VISIBILITY if not getattr(ob, flag, True)]
@@ -160,7 +164,7 @@ class GeometryCollector:
             lut[s] = self.materials.id_of(mat)
         return lut
 
-    def bake(self, texture_coords: bool = False) -> dict:
+    def bake(self, texture_coords: bool = False, instance_info: bool = False) -> dict:
         """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs,
         objects, and with `texture_coords` the per-vertex Object and Generated coordinates.
 
@@ -180,6 +184,8 @@ class GeometryCollector:
             'uvs': np.zeros((num_t, 3, 2), np.float32) if has_uvs else None,
             'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
             'objects': [],
+            'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
+            'instance_info': [] if instance_info else None,
         }
         v0 = t0 = 0
         while groups:
@@ -190,9 +196,28 @@ class GeometryCollector:
                 batch = instances[i:i + per_batch]
                 _bake_batch(mesh, batch, out, v0, t0)
                 out['objects'].extend((inst.name, t0 + j * nt, nt) for j, inst in enumerate(batch))
+                if instance_info:
+                    first = len(out['instance_info'])
+                    out['instance_info'].extend(inst.info for inst in batch)
+                    out['triangle_instance'][t0:t0 + len(batch) * nt] = np.repeat(
+                        np.arange(first, first + len(batch), dtype=np.int32), nt)
                 v0 += len(batch) * nv
                 t0 += len(batch) * nt
+        if instance_info:
+            out['instance_info'] = np.array(out['instance_info'], np.float32).reshape(
+                -1, _core.InstanceInfo.WIDTH.value)
         return out
+
+
+def _instance_info(ob, matrix, random_id):
+    """Object Info's values for one instance; Random is Cycles': the instance's 32-bit id
+    over 2^32 - 1."""
+    c = _core.InstanceInfo
+    row = np.zeros(c.WIDTH.value, np.float32)
+    row[c.LOCATION.value:c.LOCATION.value + 3] = matrix[:3, 3]
+    row[c.COLOR.value:c.COLOR.value + 4] = tuple(ob.color)
+    row[c.RANDOM.value] = (random_id & 0xFFFFFFFF) / float(0xFFFFFFFF)
+    return row
 
 
 def _det3(m: np.ndarray) -> float:

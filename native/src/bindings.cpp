@@ -14,6 +14,7 @@
 #include "world_bindings.h"
 #include "mlt_bindings.h"
 #include "geometry_check.h"
+#include "instance_info.h"
 #include "path_tracer.h"
 #include "scene.h"
 #include "texture_bindings.h"
@@ -39,15 +40,19 @@ struct PyScene {
     nb::object world_texture;  // an ImageTexture or None; the environment borrows it
     In<int32_t> triangles, material_ids;
     In<float> uvs, texture_coords;
+    In<int32_t> triangle_instance;
+    In<float> instance_info;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> uvs_, In<float> texture_coords_,
+            In<int32_t> triangle_instance_, In<float> instance_info_,
             std::vector<MaterialDesc> materials,
             In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
             nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
             bool splat_filter)
         : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
-          material_ids(material_ids_), uvs(uvs_), texture_coords(texture_coords_) {
+          material_ids(material_ids_), uvs(uvs_), texture_coords(texture_coords_),
+          triangle_instance(triangle_instance_), instance_info(instance_info_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
@@ -55,6 +60,15 @@ struct PyScene {
         if (uvs.size() != 0) require_size(uvs, 6 * T, "uvs");
         if (texture_coords.size() != 0)
             require_size(texture_coords, 2 * positions.size(), "texture_coords");
+        if (instance_info.size() % kInstanceInfoWidth)
+            throw std::invalid_argument("instance_info has the wrong row size");
+        if (instance_info.size() != 0) {
+            require_size(triangle_instance, T, "triangle_instance");
+            size_t rows = instance_info.size() / kInstanceInfoWidth;
+            for (size_t i = 0; i < T; ++i)
+                if (triangle_instance.data()[i] < 0 || size_t(triangle_instance.data()[i]) >= rows)
+                    throw std::invalid_argument("a triangle indexes an instance that does not exist");
+        }
         if (lights.size() % kLightRecord)
             throw std::invalid_argument("a packed record array has the wrong row size");
         size_t num_lights = lights.size() / kLightRecord;
@@ -75,6 +89,10 @@ struct PyScene {
         scene.material_ids = material_ids.data();
         scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.texture_coords = texture_coords.size() ? texture_coords.data() : nullptr;
+        if (instance_info.size()) {
+            scene.instance_info = instance_info.data();
+            scene.triangle_instance = triangle_instance.data();
+        }
         scene.num_triangles = int(T);
         scene.camera = camera;
         const ImageTexture* map = world_texture.is_none() ? nullptr : &nb::cast<const ImageTexture&>(world_texture);
@@ -158,10 +176,11 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>,
-                      std::vector<MaterialDesc>,
+                      In<int32_t>, In<float>, std::vector<MaterialDesc>,
                       In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
-             nb::arg("uvs"), nb::arg("texture_coords"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("uvs"), nb::arg("texture_coords"), nb::arg("triangle_instance"),
+             nb::arg("instance_info"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)

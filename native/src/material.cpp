@@ -1,5 +1,7 @@
 #include "material.h"
 
+#include "instance_info.h"
+
 #include <stdexcept>
 #include <string>
 
@@ -172,6 +174,8 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
             dpdv_uv = (e2 * du1 - e1 * du2) / det;
         }
     }
+    if (scene.instance_info)
+        sp.instance_info = scene.instance_info + kInstanceInfoWidth * size_t(scene.triangle_instance[hit.triangle]);
     if (scene.texture_coords) {
         for (int k = 0; k < 3; ++k)
             sp.texture_coords[k] = scene.texture_coords + 6 * size_t(scene.triangles[3 * size_t(hit.triangle) + k]);

@@ -6,6 +6,8 @@
 
 #include <array>
 
+#include "instance_info.h"
+#include "procedural/hash.h"
 #include "material.h"
 #include "procedural_mode.h"
 #include "shading_program.h"
@@ -74,7 +76,19 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(InputKind, IS_CAMERA_RAY) TEMPERA_VALUE(InputKind, RAY_DEPTH)
         TEMPERA_VALUE(InputKind, RAY_LENGTH) TEMPERA_VALUE(InputKind, TANGENT)
         TEMPERA_VALUE(InputKind, REFLECTION) TEMPERA_VALUE(InputKind, GENERATED)
-        TEMPERA_VALUE(InputKind, OBJECT);
+        TEMPERA_VALUE(InputKind, OBJECT) TEMPERA_VALUE(InputKind, OBJECT_LOCATION)
+        TEMPERA_VALUE(InputKind, OBJECT_COLOR) TEMPERA_VALUE(InputKind, OBJECT_ALPHA)
+        TEMPERA_VALUE(InputKind, OBJECT_RANDOM);
+    nb::enum_<InstanceInfo>(m, "InstanceInfo", "Columns of SceneData.instance_info (instance_info.h).")
+        .value("LOCATION", kInstanceLocation).value("COLOR", kInstanceColor)
+        .value("RANDOM", kInstanceRandom).value("WIDTH", kInstanceInfoWidth);
+    m.def("object_random_id", [](const std::string& name) {
+        // Cycles' id of an object that is not an instance: its name's string hash
+        // (h = 37 h + byte), then lookup3 of (h, 0).
+        uint32_t h = 0;
+        for (unsigned char ch : name) h = h * 37u + ch;
+        return procedural::hash_uint(h, 0u);
+    }, nb::arg("name"), "The random id Cycles gives a real (not instanced) object, from its name.");
     // The procedural texture nodes' settings as an instruction mode (procedural_mode.h); the
     // enums are those of _core.procedural.
     m.def("noise_mode", [](int dimensions, procedural::NoiseType type, bool normalize, bool color) {

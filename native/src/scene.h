@@ -48,6 +48,10 @@ struct Scene {
     // 6 floats per vertex (object xyz, generated xyz), or none: exported only when some
     // material reads the Object or Generated texture coordinates.
     const float* texture_coords = nullptr;
+    // Per triangle its instance, and per instance its Object Info row (instance_info.h),
+    // or none: exported only when some material reads Object Info.
+    const int32_t* triangle_instance = nullptr;
+    const float* instance_info = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;

@@ -26,6 +26,8 @@ struct ShadingPoint {
     // interpolated at the barycentrics (b1, b2), moved by db*_dx / db*_dy for bump.
     const float* texture_coords[3] = {nullptr, nullptr, nullptr};
     float b1 = 0, b2 = 0, db1_dx = 0, db2_dx = 0, db1_dy = 0, db2_dy = 0;
+    // The hit instance's Object Info row (instance_info.h), when the scene exported them.
+    const float* instance_info = nullptr;
 };
 
 }  // namespace tempera

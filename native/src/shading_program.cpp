@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "color_ops.h"
+#include "instance_info.h"
 #include "procedural/checker_texture.h"
 #include "procedural_mode.h"
 
@@ -21,7 +22,7 @@ struct Signature {
 int input_width(InputKind kind) {
     switch (kind) {
         case InputKind::BACKFACING: case InputKind::IS_CAMERA_RAY: case InputKind::RAY_DEPTH:
-        case InputKind::RAY_LENGTH:
+        case InputKind::RAY_LENGTH: case InputKind::OBJECT_ALPHA: case InputKind::OBJECT_RANDOM:
             return 1;
         default:
             return 3;
@@ -277,6 +278,15 @@ void read_input(const ShadingPoint& sp, InputKind kind, int variant, float* dst)
         case InputKind::RAY_LENGTH: dst[0] = sp.ray_length; return;
         case InputKind::TANGENT: store3(dst, safe_normalize(sp.dpdu)); return;
         case InputKind::REFLECTION: store3(dst, sp.ns * (2.f * dot(sp.ns, sp.wo)) - sp.wo); return;
+        case InputKind::OBJECT_LOCATION: case InputKind::OBJECT_COLOR:
+        case InputKind::OBJECT_ALPHA: case InputKind::OBJECT_RANDOM: {
+            int column = kind == InputKind::OBJECT_LOCATION ? kInstanceLocation
+                         : kind == InputKind::OBJECT_RANDOM ? kInstanceRandom
+                         : kind == InputKind::OBJECT_ALPHA ? kInstanceColor + 3 : kInstanceColor;
+            int width = input_width(kind);
+            for (int k = 0; k < width; ++k) dst[k] = sp.instance_info ? sp.instance_info[column + k] : 0.f;
+            return;
+        }
         case InputKind::OBJECT: case InputKind::GENERATED: {
             if (!sp.texture_coords[0]) { store3(dst, Vec3(0.f)); return; }
             int k = kind == InputKind::OBJECT ? 0 : 3;

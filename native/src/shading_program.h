@@ -108,6 +108,10 @@ enum class InputKind : int32_t {
     REFLECTION,     // 3: the mirror direction of wo about the normal
     GENERATED,      // 3: the object-space position in the mesh's texture space ([0, 1] box)
     OBJECT,         // 3: the object-space position
+    OBJECT_LOCATION,  // 3: Object Info: the instance's world location
+    OBJECT_COLOR,     // 3: Object Info: the object's colour
+    OBJECT_ALPHA,     // 1: Object Info: its alpha
+    OBJECT_RANDOM,    // 1: Object Info: the instance's random number
     Count
 };
 

@@ -118,11 +118,17 @@ class NativeScene:
         uvs = (np.zeros(0, np.float32) if data.uvs is None
                else np.ascontiguousarray(data.uvs, np.float32).reshape(-1))
         self.uvs = uvs    # the core borrows it
+        has_info = data.instance_info is not None
+        self.triangle_instance = (np.ascontiguousarray(data.triangle_instance, np.int32) if has_info
+                                  else np.zeros(0, np.int32))
+        self.instance_info = (np.ascontiguousarray(data.instance_info, np.float32).reshape(-1)
+                              if has_info else np.zeros(0, np.float32))
         self.texture_coords = (np.zeros(0, np.float32) if data.texture_coords is None
                                else np.ascontiguousarray(data.texture_coords, np.float32).reshape(-1))
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, uvs=uvs, texture_coords=self.texture_coords,
+            triangle_instance=self.triangle_instance, instance_info=self.instance_info,
             materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), world=world_record(data.world),

@@ -148,6 +148,10 @@ class SceneData:
     # (V, 6) float32 per vertex: object-space xyz, then Generated xyz; only when a material
     # reads the Object or Generated texture coordinates (else those read 0).
     texture_coords: np.ndarray | None = None
+    # Object Info, only when a material reads it: per triangle its instance (T,) int32, and
+    # per instance a row of _core.InstanceInfo columns (N, InstanceInfo.WIDTH) float32.
+    triangle_instance: np.ndarray | None = None
+    instance_info: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -193,6 +197,13 @@ class SceneData:
                 raise SceneError("texture_coords need one row per vertex")
             if not np.isfinite(self.texture_coords).all():
                 raise SceneError("an Object or Generated texture coordinate is NaN or infinite")
+        if (self.instance_info is None) != (self.triangle_instance is None):
+            raise SceneError("instance_info and triangle_instance go together")
+        if self.instance_info is not None:
+            self.instance_info = np.ascontiguousarray(self.instance_info, np.float32)
+            self.triangle_instance = np.ascontiguousarray(self.triangle_instance, np.int32).reshape(-1)
+            if len(self.triangle_instance) != T or not np.isfinite(self.instance_info).all():
+                raise SceneError("Object Info needs one instance per triangle and finite values")
         if self.normals.shape[0] != T or self.material_ids.shape[0] != T:
             raise SceneError("normals and material ids need one entry per triangle")
         if T and (self.triangles.min() < 0 or self.triangles.max() >= len(self.positions)):
@@ -268,3 +279,5 @@ class SceneData:
         self.material_ids = np.ascontiguousarray(self.material_ids[keep])
         if self.uvs is not None:
             self.uvs = np.ascontiguousarray(self.uvs[keep])
+        if self.triangle_instance is not None:
+            self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])

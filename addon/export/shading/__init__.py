@@ -12,14 +12,17 @@ from .closures import GREY, ClosureCompiler
 from .graph import active_output, source
 from .values import ValueCompiler
 
-__all__ = ["translate_material", "reads_texture_coords", "GREY"]
+__all__ = ["translate_material", "reads_inputs", "TEXTURE_COORDS", "OBJECT_INFO", "GREY"]
+
+# Inputs whose data the geometry exports only for scenes that read them.
+TEXTURE_COORDS = ('GENERATED', 'OBJECT')
+OBJECT_INFO = ('OBJECT_LOCATION', 'OBJECT_COLOR', 'OBJECT_ALPHA', 'OBJECT_RANDOM')
 
 
-def reads_texture_coords(program) -> bool:
-    """Whether a program reads the Object or Generated coordinates, which the geometry then
-    exports per vertex (scenes without them do not pay for them)."""
+def reads_inputs(program, names) -> bool:
+    """Whether a program reads any of these shading-point inputs."""
     from tempera import _core
-    kinds = (_core.InputKind.GENERATED.value, _core.InputKind.OBJECT.value)
+    kinds = {getattr(_core.InputKind, n).value for n in names}
     return any(i[0] == _core.Op.Input and i[1] in kinds for i in program.code)
 
 

@@ -142,7 +142,8 @@ class ValueCompiler:
 
     def input(self, kind, variant=0):
         kind = getattr(_core.InputKind, kind)
-        width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH') else 3
+        width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH',
+                                   'OBJECT_ALPHA', 'OBJECT_RANDOM') else 3
         return self.p.emit(Op.Input, width, mode=kind, widths=(0, 0, 0), reads_point=True,
                            literal_a=variant if kind.name in self.OFFSET_INPUTS else 0)
 
@@ -444,6 +445,13 @@ class ValueCompiler:
                           widths=(3, 6, 0))
         return {'Fac': fac, 'Color': self.p.emit(Op.Splat, 3, fac, widths=(1,))}
 
+    def node_object_info(self, node, context, variant):
+        # Material Index, Pass Index and Object Index are not exported: they warn in value().
+        names = {'Location': 'OBJECT_LOCATION', 'Color': 'OBJECT_COLOR', 'Alpha': 'OBJECT_ALPHA',
+                 'Random': 'OBJECT_RANDOM'}
+        # Only the linked outputs: reading them makes the scene export Object Info.
+        return {k: self.input(v) for k, v in names.items() if node.outputs[k].is_linked}
+
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
             self.warn(f"UV Map {where(node, context)} names UV map '{node.uv_map}'; only the "
@@ -588,6 +596,7 @@ HANDLERS = {
     'BRIGHTCONTRAST': ValueCompiler.node_bright_contrast,
     'RGBTOBW': ValueCompiler.node_rgb_to_bw,
     'TEX_COORD': ValueCompiler.node_tex_coord,
+    'OBJECT_INFO': ValueCompiler.node_object_info,
     'UVMAP': ValueCompiler.node_uv_map,
     'NEW_GEOMETRY': ValueCompiler.node_geometry,
     'LIGHT_PATH': ValueCompiler.node_light_path,
