@@ -134,7 +134,7 @@ def test_collection_instances_are_baked_and_read_once(scene, export, monkeypatch
     add_camera()
     reads = []
     read_mesh = geometry.read_mesh
-    monkeypatch.setattr(geometry, "read_mesh", lambda mesh: reads.append(mesh.name) or read_mesh(mesh))
+    monkeypatch.setattr(geometry, "read_mesh", lambda mesh, *args: reads.append(mesh.name) or read_mesh(mesh, *args))
     stuff = bpy.data.collections.new("Stuff")     # instanced only, not in the scene itself
     add_mesh("Cube", collection=stuff)
     for name, location, angle in [("InstA", (10, 0, 0), 0.0), ("InstB", (0, 10, 0), math.pi)]:
@@ -890,3 +890,4 @@ def test_scenes_without_generated_or_object_coordinates_do_not_export_them(scene
     add_mesh("Cube", materials=[mat])
     sd = export()
     assert sd.texture_coords is None and sd.instance_info is None and sd.triangle_instance is None
+    assert sd.corner_colors is None

@@ -170,3 +170,34 @@ def test_object_info_matches_cycles(tmp_path):
     assert data.warnings == [], data.warnings
     assert data.instance_info is not None and len(data.instance_info) == 4
     assert np.all(np.abs(z) < K), report
+
+
+def color_attribute_material():
+    mat, t = new_material("ColorAttribute")
+    attr = t.nodes.new('ShaderNodeVertexColor')
+    d = diffuse_driven_by(t, attr.outputs['Color'])
+    link(t, attr.outputs['Alpha'], d.inputs['Roughness'])
+    return mat
+
+
+def test_color_attribute_matches_cycles(tmp_path):
+    """The render colour attribute: bytes per corner on the floor, floats per point on the
+    sphere (and an unused second attribute, which must not be the one read)."""
+    from test_graph_cycles import build_scene, render_cycles, render_tempera
+    sc = build_scene(color_attribute_material)
+    rng = np.random.default_rng(5)
+    for name, domain, kind in (("Plane", 'CORNER', 'BYTE_COLOR'), ("Sphere", 'POINT', 'FLOAT_COLOR')):
+        mesh = sc.objects[name].data
+        mesh.color_attributes.new("Decoy", kind, domain)
+        layer = mesh.color_attributes.new("Paint", kind, domain)
+        mesh.color_attributes.render_color_index = mesh.color_attributes.find("Paint")
+        values = rng.uniform(0.05, 0.95, (len(layer.data), 4)).astype(np.float32)
+        layer.data.foreach_set('color', values.reshape(-1))
+    c_mean, c_se = render_cycles(sc, tmp_path)
+    t_mean, t_se, data = render_tempera(sc)
+    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
+    report = f"Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, z {np.round(z, 2)}"
+    print(report)
+    assert data.warnings == [], data.warnings
+    assert data.corner_colors is not None
+    assert np.all(np.abs(z) < K), report

@@ -37,7 +37,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
     materials = MaterialTable()
-    geometry = GeometryCollector(materials, log)
+    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
 
@@ -75,6 +75,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         material_ids=arrays['material_ids'],
         uvs=arrays['uvs'],
         texture_coords=arrays['texture_coords'],
+        corner_colors=arrays['corner_colors'],
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
         objects=arrays['objects'],
@@ -86,6 +87,15 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         filter_width=_filter_width(scene, log),
         warnings=log.messages,
     )
+
+
+def _uses_color_attributes() -> bool:
+    """Whether some material or node group has a Color Attribute node: then the meshes'
+    colour attributes are read (a cheap scan, before the meshes are)."""
+    import bpy
+    trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
+    trees += list(bpy.data.node_groups)
+    return any(node.type == 'VERTEX_COLOR' for tree in trees for node in tree.nodes)
 
 
 def _instance_name(inst) -> str:

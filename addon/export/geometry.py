@@ -31,14 +31,16 @@ class MeshArrays:
     # Blender's texture space (texspace_location, texspace_size): the box Generated
     # coordinates map to [0, 1]; auto texture space makes it the mesh's bounds.
     texspace: tuple = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    colors: np.ndarray | None = None   # (T, 3, 4) float32: the render colour attribute
 
     @property
     def num_triangles(self) -> int:
         return len(self.triangles)
 
 
-def read_mesh(mesh) -> MeshArrays:
-    """Copy a mesh's triangles out of Blender through the foreach_get fast paths."""
+def read_mesh(mesh, colors: bool = False) -> MeshArrays:
+    """Copy a mesh's triangles out of Blender through the foreach_get fast paths; with
+    `colors`, also its render colour attribute per corner."""
     if len(mesh.vertices) == 0:  # a mesh without vertices has no 'position' attribute either
         return MeshArrays(positions=np.zeros((0, 3), np.float32),
                           triangles=np.zeros((0, 3), np.int32),
@@ -86,7 +88,25 @@ def read_mesh(mesh) -> MeshArrays:
         slots=slots,
         used_slots=np.unique(slots),
         texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
+        colors=_corner_colors(mesh, corners, corner_vert) if colors else None,
     )
+
+
+def _corner_colors(mesh, corners, corner_vert):
+    """The render colour attribute (scene linear RGBA) at each triangle corner, or None."""
+    attributes = mesh.color_attributes
+    index = attributes.render_color_index
+    if not (0 <= index < len(attributes)):
+        return None
+    layer = attributes[index]
+    values = np.empty(len(layer.data) * 4, np.float32)
+    layer.data.foreach_get('color', values)        # linear, for byte colours too
+    values = values.reshape(-1, 4)
+    if layer.domain == 'POINT':
+        values = values[corner_vert]
+    elif layer.domain != 'CORNER':
+        return None
+    return values[corners].reshape(-1, 3, 4)
 
 
 def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
@@ -118,9 +138,10 @@ RAY_VISIBILITY = ('visible_camera', 'visible_diffuse', 'visible_glossy',
 
 
 class GeometryCollector:
-    def __init__(self, materials, log):
+    def __init__(self, materials, log, colors=False):
         self.materials = materials    # MaterialTable
         self.log = log
+        self.colors = colors          # read the render colour attributes (a material uses them)
         self._meshes = {}             # mesh pointer -> MeshArrays
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
@@ -134,7 +155,7 @@ class GeometryCollector:
         key = mesh.as_pointer()
         arrays = self._meshes.get(key)
         if arrays is None:
-            arrays = self._meshes[key] = read_mesh(mesh)
+            arrays = self._meshes[key] = read_mesh(mesh, self.colors)
             self._instances[key] = []
         if arrays.num_triangles == 0:
             return
@@ -183,6 +204,8 @@ class GeometryCollector:
             'material_ids': np.empty(num_t, np.int32),
             'uvs': np.zeros((num_t, 3, 2), np.float32) if has_uvs else None,
             'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
+            'corner_colors': (np.zeros((num_t, 3, 4), np.float32)
+                              if any(m.colors is not None for m, _ in groups) else None),
             'objects': [],
             'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
             'instance_info': [] if instance_info else None,
@@ -267,6 +290,9 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
         coords[:, :, 3:] = generated_coords(mesh.positions, mesh.texspace)
     if uvs is not None and mesh.uvs is not None:
         uvs[:] = mesh.uvs
+    colors = None if out['corner_colors'] is None else out['corner_colors'][t0:t0 + k * nt].reshape(k, nt, 3, 4)
+    if colors is not None and mesh.colors is not None:
+        colors[:] = mesh.colors
 
     # A mirroring matrix turns the winding around; swapping two corners restores it, so the
     # geometric normal (v1 - v0) x (v2 - v0) keeps pointing to the same side as in Blender.
@@ -277,6 +303,8 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
         normals[mirrored] = normals[mirrored][:, :, swap]
         if uvs is not None:
             uvs[mirrored] = uvs[mirrored][:, :, swap]
+        if colors is not None:
+            colors[mirrored] = colors[mirrored][:, :, swap]
 
     luts = np.stack([inst.material_lut for inst in batch])     # same length: same mesh
     out['material_ids'][t0:t0 + k * nt] = luts[:, mesh.slots].reshape(-1)

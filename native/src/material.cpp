@@ -174,6 +174,11 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
             dpdv_uv = (e2 * du1 - e1 * du2) / det;
         }
     }
+    if (scene.corner_colors) {
+        const float* c = scene.corner_colors + 12 * size_t(hit.triangle);
+        float b0 = 1.f - hit.b1 - hit.b2;
+        for (int k = 0; k < 4; ++k) sp.color[k] = b0 * c[k] + hit.b1 * c[4 + k] + hit.b2 * c[8 + k];
+    }
     if (scene.instance_info)
         sp.instance_info = scene.instance_info + kInstanceInfoWidth * size_t(scene.triangle_instance[hit.triangle]);
     if (scene.texture_coords) {

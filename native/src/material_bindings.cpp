@@ -78,7 +78,8 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(InputKind, REFLECTION) TEMPERA_VALUE(InputKind, GENERATED)
         TEMPERA_VALUE(InputKind, OBJECT) TEMPERA_VALUE(InputKind, OBJECT_LOCATION)
         TEMPERA_VALUE(InputKind, OBJECT_COLOR) TEMPERA_VALUE(InputKind, OBJECT_ALPHA)
-        TEMPERA_VALUE(InputKind, OBJECT_RANDOM);
+        TEMPERA_VALUE(InputKind, OBJECT_RANDOM) TEMPERA_VALUE(InputKind, COLOR_ATTRIBUTE)
+        TEMPERA_VALUE(InputKind, COLOR_ATTRIBUTE_ALPHA);
     nb::enum_<InstanceInfo>(m, "InstanceInfo", "Columns of SceneData.instance_info (instance_info.h).")
         .value("LOCATION", kInstanceLocation).value("COLOR", kInstanceColor)
         .value("RANDOM", kInstanceRandom).value("WIDTH", kInstanceInfoWidth);

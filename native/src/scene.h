@@ -52,6 +52,9 @@ struct Scene {
     // or none: exported only when some material reads Object Info.
     const int32_t* triangle_instance = nullptr;
     const float* instance_info = nullptr;
+    // 12 floats per triangle (RGBA per corner) of the render colour attribute, or none:
+    // exported only when some material has a Color Attribute node.
+    const float* corner_colors = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;

@@ -28,6 +28,7 @@ struct ShadingPoint {
     float b1 = 0, b2 = 0, db1_dx = 0, db2_dx = 0, db1_dy = 0, db2_dy = 0;
     // The hit instance's Object Info row (instance_info.h), when the scene exported them.
     const float* instance_info = nullptr;
+    float color[4] = {0, 0, 0, 0};  // the render colour attribute (RGBA), where exported
 };
 
 }  // namespace tempera

@@ -23,6 +23,7 @@ int input_width(InputKind kind) {
     switch (kind) {
         case InputKind::BACKFACING: case InputKind::IS_CAMERA_RAY: case InputKind::RAY_DEPTH:
         case InputKind::RAY_LENGTH: case InputKind::OBJECT_ALPHA: case InputKind::OBJECT_RANDOM:
+        case InputKind::COLOR_ATTRIBUTE_ALPHA:
             return 1;
         default:
             return 3;
@@ -287,6 +288,8 @@ void read_input(const ShadingPoint& sp, InputKind kind, int variant, float* dst)
             for (int k = 0; k < width; ++k) dst[k] = sp.instance_info ? sp.instance_info[column + k] : 0.f;
             return;
         }
+        case InputKind::COLOR_ATTRIBUTE: store3(dst, load3(sp.color)); return;
+        case InputKind::COLOR_ATTRIBUTE_ALPHA: dst[0] = sp.color[3]; return;
         case InputKind::OBJECT: case InputKind::GENERATED: {
             if (!sp.texture_coords[0]) { store3(dst, Vec3(0.f)); return; }
             int k = kind == InputKind::OBJECT ? 0 : 3;

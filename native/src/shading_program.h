@@ -112,6 +112,8 @@ enum class InputKind : int32_t {
     OBJECT_COLOR,     // 3: Object Info: the object's colour
     OBJECT_ALPHA,     // 1: Object Info: its alpha
     OBJECT_RANDOM,    // 1: Object Info: the instance's random number
+    COLOR_ATTRIBUTE,        // 3: the mesh's render colour attribute, interpolated
+    COLOR_ATTRIBUTE_ALPHA,  // 1: its alpha
     Count
 };
 

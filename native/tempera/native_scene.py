@@ -123,12 +123,15 @@ class NativeScene:
                                   else np.zeros(0, np.int32))
         self.instance_info = (np.ascontiguousarray(data.instance_info, np.float32).reshape(-1)
                               if has_info else np.zeros(0, np.float32))
+        self.corner_colors = (np.zeros(0, np.float32) if data.corner_colors is None
+                              else np.ascontiguousarray(data.corner_colors, np.float32).reshape(-1))
         self.texture_coords = (np.zeros(0, np.float32) if data.texture_coords is None
                                else np.ascontiguousarray(data.texture_coords, np.float32).reshape(-1))
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, uvs=uvs, texture_coords=self.texture_coords,
             triangle_instance=self.triangle_instance, instance_info=self.instance_info,
+            corner_colors=self.corner_colors,
             materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), world=world_record(data.world),

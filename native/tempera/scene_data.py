@@ -152,6 +152,9 @@ class SceneData:
     # per instance a row of _core.InstanceInfo columns (N, InstanceInfo.WIDTH) float32.
     triangle_instance: np.ndarray | None = None
     instance_info: np.ndarray | None = None
+    # (T, 3, 4) float32: the render colour attribute per corner, only when a material has a
+    # Color Attribute node.
+    corner_colors: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -197,6 +200,10 @@ class SceneData:
                 raise SceneError("texture_coords need one row per vertex")
             if not np.isfinite(self.texture_coords).all():
                 raise SceneError("an Object or Generated texture coordinate is NaN or infinite")
+        if self.corner_colors is not None:
+            self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
+            if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
+                raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
         if (self.instance_info is None) != (self.triangle_instance is None):
             raise SceneError("instance_info and triangle_instance go together")
         if self.instance_info is not None:
@@ -281,3 +288,5 @@ class SceneData:
             self.uvs = np.ascontiguousarray(self.uvs[keep])
         if self.triangle_instance is not None:
             self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
+        if self.corner_colors is not None:
+            self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])

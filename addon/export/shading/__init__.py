@@ -37,6 +37,7 @@ def translate_material(mat, log) -> Material:
     program = Program()
     values = ValueCompiler(program, owner, log)
     values.render_uv = _render_uv_names(mat)
+    values.render_colors = _render_color_names(mat)
     closures = ClosureCompiler(values)
     closure = closures.closure(output.inputs['Surface'])
     normal = _material_normal(closures, values)
@@ -53,6 +54,18 @@ def _render_uv_names(mat):
 
     return {layer.name for mesh in bpy.data.meshes if mesh.materials.get(mat.name) is not None
             for layer in mesh.uv_layers if layer.active_render}
+
+
+def _render_color_names(mat):
+    import bpy
+
+    names = set()
+    for mesh in bpy.data.meshes:
+        if mesh.materials.get(mat.name) is not None:
+            attributes = mesh.color_attributes
+            if 0 <= attributes.render_color_index < len(attributes):
+                names.add(attributes[attributes.render_color_index].name)
+    return names
 
 
 def _material_normal(closures, values):

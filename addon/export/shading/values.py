@@ -50,6 +50,7 @@ class ValueCompiler:
         self._cache = {}
         self.tangent = None      # the anisotropy tangent, when a BSDF links one
         self.render_uv = set()   # names of the render UV maps of the meshes using it
+        self.render_colors = set()  # names of their render colour attributes
 
     # Values and conversions
 
@@ -143,7 +144,7 @@ class ValueCompiler:
     def input(self, kind, variant=0):
         kind = getattr(_core.InputKind, kind)
         width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH',
-                                   'OBJECT_ALPHA', 'OBJECT_RANDOM') else 3
+                                   'OBJECT_ALPHA', 'OBJECT_RANDOM', 'COLOR_ATTRIBUTE_ALPHA') else 3
         return self.p.emit(Op.Input, width, mode=kind, widths=(0, 0, 0), reads_point=True,
                            literal_a=variant if kind.name in self.OFFSET_INPUTS else 0)
 
@@ -452,6 +453,12 @@ class ValueCompiler:
         # Only the linked outputs: reading them makes the scene export Object Info.
         return {k: self.input(v) for k, v in names.items() if node.outputs[k].is_linked}
 
+    def node_color_attribute(self, node, context, variant):
+        if node.layer_name and node.layer_name not in self.render_colors:
+            self.warn(f"Color Attribute {where(node, context)} names colour attribute "
+                      f"'{node.layer_name}'; only the render colour attribute is exported, used that")
+        return {'Color': self.input('COLOR_ATTRIBUTE'), 'Alpha': self.input('COLOR_ATTRIBUTE_ALPHA')}
+
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
             self.warn(f"UV Map {where(node, context)} names UV map '{node.uv_map}'; only the "
@@ -597,6 +604,7 @@ HANDLERS = {
     'RGBTOBW': ValueCompiler.node_rgb_to_bw,
     'TEX_COORD': ValueCompiler.node_tex_coord,
     'OBJECT_INFO': ValueCompiler.node_object_info,
+    'VERTEX_COLOR': ValueCompiler.node_color_attribute,
     'UVMAP': ValueCompiler.node_uv_map,
     'NEW_GEOMETRY': ValueCompiler.node_geometry,
     'LIGHT_PATH': ValueCompiler.node_light_path,
