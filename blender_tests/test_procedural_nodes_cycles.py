@@ -121,6 +121,18 @@ def test_the_comparison_fails_without_the_texture_space(tmp_path):
     assert np.any(np.abs(z) > 4 * K), z
 
 
+def compare_built(sc, tmp_path):
+    """compare() for a scene the test has changed after build_scene: (z, report, data)."""
+    from test_graph_cycles import render_cycles, render_tempera
+    c_mean, c_se = render_cycles(sc, tmp_path)
+    t_mean, t_se, data = render_tempera(sc)
+    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
+    report = f"Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, z {np.round(z, 2)}"
+    print(report)
+    assert data.warnings == [], data.warnings
+    return z, report, data
+
+
 def object_info_material():
     mat, t = new_material("ObjectInfo")
     info = t.nodes.new('ShaderNodeObjectInfo')
@@ -147,7 +159,7 @@ def test_object_info_matches_cycles(tmp_path):
     """Location, Color, Alpha and Random of two objects (each with its own colour) and two
     instances of the sphere's mesh placed by a collection instance."""
     import bpy
-    from test_graph_cycles import build_scene, render_cycles, render_tempera
+    from test_graph_cycles import build_scene
     sc = build_scene(object_info_material)
     sc.objects["Plane"].color = (0.9, 0.3, 0.2, 0.6)
     sphere = sc.objects["Sphere"]
@@ -162,12 +174,7 @@ def test_object_info_matches_cycles(tmp_path):
         empty.instance_type, empty.instance_collection = 'COLLECTION', balls
         empty.location = location
         sc.collection.objects.link(empty)
-    c_mean, c_se = render_cycles(sc, tmp_path)
-    t_mean, t_se, data = render_tempera(sc)
-    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
-    report = f"Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, z {np.round(z, 2)}"
-    print(report)
-    assert data.warnings == [], data.warnings
+    z, report, data = compare_built(sc, tmp_path)
     assert data.instance_info is not None and len(data.instance_info) == 4
     assert np.all(np.abs(z) < K), report
 
@@ -183,7 +190,7 @@ def color_attribute_material():
 def test_color_attribute_matches_cycles(tmp_path):
     """The render colour attribute: bytes per corner on the floor, floats per point on the
     sphere (and an unused second attribute, which must not be the one read)."""
-    from test_graph_cycles import build_scene, render_cycles, render_tempera
+    from test_graph_cycles import build_scene
     sc = build_scene(color_attribute_material)
     rng = np.random.default_rng(5)
     for name, domain, kind in (("Plane", 'CORNER', 'BYTE_COLOR'), ("Sphere", 'POINT', 'FLOAT_COLOR')):
@@ -193,11 +200,6 @@ def test_color_attribute_matches_cycles(tmp_path):
         mesh.color_attributes.render_color_index = mesh.color_attributes.find("Paint")
         values = rng.uniform(0.05, 0.95, (len(layer.data), 4)).astype(np.float32)
         layer.data.foreach_set('color', values.reshape(-1))
-    c_mean, c_se = render_cycles(sc, tmp_path)
-    t_mean, t_se, data = render_tempera(sc)
-    z = (t_mean - c_mean) / np.sqrt(c_se ** 2 + t_se ** 2)
-    report = f"Tempera {np.round(t_mean, 4)}, Cycles {np.round(c_mean, 4)}, z {np.round(z, 2)}"
-    print(report)
-    assert data.warnings == [], data.warnings
+    z, report, data = compare_built(sc, tmp_path)
     assert data.corner_colors is not None
     assert np.all(np.abs(z) < K), report
