@@ -891,3 +891,13 @@ def test_scenes_without_generated_or_object_coordinates_do_not_export_them(scene
     sd = export()
     assert sd.texture_coords is None and sd.instance_info is None and sd.triangle_instance is None
     assert sd.corner_colors is None
+
+
+def test_an_attribute_that_is_not_exported_warns(scene, export):
+    mat, diffuse = shader_material("Attr", 'ShaderNodeBsdfDiffuse')
+    attr = mat.node_tree.nodes.new('ShaderNodeAttribute')
+    attr.attribute_type, attr.attribute_name = 'OBJECT', 'my_prop'
+    mat.node_tree.links.new(attr.outputs['Color'], diffuse.inputs['Color'])
+    _, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Attr': Attribute '{attr.name}': object attribute 'my_prop' is "
+                        "not exported (only the render colour attribute and UV map are); used 0"]

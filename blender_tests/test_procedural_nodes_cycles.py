@@ -180,16 +180,35 @@ def test_object_info_matches_cycles(tmp_path):
 
 
 def color_attribute_material():
+    """Color Attribute's Color times the Attribute node's Fac of the same attribute (by name)
+    plus its UV map's Vector; Alpha on Roughness."""
     mat, t = new_material("ColorAttribute")
     attr = t.nodes.new('ShaderNodeVertexColor')
-    d = diffuse_driven_by(t, attr.outputs['Color'])
+    named = t.nodes.new('ShaderNodeAttribute')
+    named.attribute_name = "Paint"
+    uv = t.nodes.new('ShaderNodeAttribute')
+    uv.attribute_name = "UVMap"
+    tint = t.nodes.new('ShaderNodeMix')
+    tint.data_type, tint.blend_type = 'RGBA', 'MULTIPLY'
+    tint.inputs['Factor'].default_value = 1.0
+    link(t, attr.outputs['Color'], tint.inputs[6])
+    link(t, named.outputs['Fac'], tint.inputs[7])
+    add = t.nodes.new('ShaderNodeVectorMath')
+    link(t, tint.outputs[2], add.inputs[0])
+    scale = t.nodes.new('ShaderNodeVectorMath')
+    scale.operation = 'SCALE'
+    link(t, uv.outputs['Vector'], scale.inputs[0])
+    scale.inputs['Scale'].default_value = 0.3
+    link(t, scale.outputs[0], add.inputs[1])
+    d = diffuse_driven_by(t, add.outputs[0])
     link(t, attr.outputs['Alpha'], d.inputs['Roughness'])
     return mat
 
 
 def test_color_attribute_matches_cycles(tmp_path):
-    """The render colour attribute: bytes per corner on the floor, floats per point on the
-    sphere (and an unused second attribute, which must not be the one read)."""
+    """The render colour attribute, through the Color Attribute and the Attribute nodes: bytes
+    per corner on the floor, floats per point on the sphere (and an unused second attribute,
+    which must not be the one read); and the UV map through the Attribute node."""
     from test_graph_cycles import build_scene
     sc = build_scene(color_attribute_material)
     rng = np.random.default_rng(5)

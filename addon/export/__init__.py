@@ -90,12 +90,12 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
 
 
 def _uses_color_attributes() -> bool:
-    """Whether some material or node group has a Color Attribute node: then the meshes'
-    colour attributes are read (a cheap scan, before the meshes are)."""
+    """Whether some material or node group has a Color Attribute or Attribute node: then the
+    meshes' render colour attributes are read (a cheap scan, before the meshes are)."""
     import bpy
     trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
     trees += list(bpy.data.node_groups)
-    return any(node.type == 'VERTEX_COLOR' for tree in trees for node in tree.nodes)
+    return any(node.type in ('VERTEX_COLOR', 'ATTRIBUTE') for tree in trees for node in tree.nodes)
 
 
 def _instance_name(inst) -> str:

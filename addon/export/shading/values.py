@@ -459,6 +459,23 @@ class ValueCompiler:
                       f"'{node.layer_name}'; only the render colour attribute is exported, used that")
         return {'Color': self.input('COLOR_ATTRIBUTE'), 'Alpha': self.input('COLOR_ATTRIBUTE_ALPHA')}
 
+    def node_attribute(self, node, context, variant):
+        """The Attribute node, for what the exporter has: the render colour attribute and the
+        render UV map, by name (Cycles' Fac is the average of the colour)."""
+        name = node.attribute_name
+        if node.attribute_type == 'GEOMETRY' and name in self.render_colors:
+            color, alpha = self.input('COLOR_ATTRIBUTE'), self.input('COLOR_ATTRIBUTE_ALPHA')
+        elif node.attribute_type == 'GEOMETRY' and name in self.render_uv:
+            color, alpha = self.input('UV', variant), 1.0
+        else:
+            self.warn(f"Attribute {where(node, context)}: {node.attribute_type.lower()} attribute "
+                      f"'{name}' is not exported (only the render colour attribute and UV map "
+                      f"are); used 0")
+            return {'Color': (0.0,) * 3, 'Vector': (0.0,) * 3, 'Fac': 0.0, 'Alpha': 0.0}
+        fac = self.math('MULTIPLY', self.math('ADD', self.math('ADD', color.lane(0), color.lane(1)),
+                                              color.lane(2)), 1.0 / 3.0)
+        return {'Color': color, 'Vector': color, 'Fac': fac, 'Alpha': alpha}
+
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
             self.warn(f"UV Map {where(node, context)} names UV map '{node.uv_map}'; only the "
@@ -605,6 +622,7 @@ HANDLERS = {
     'TEX_COORD': ValueCompiler.node_tex_coord,
     'OBJECT_INFO': ValueCompiler.node_object_info,
     'VERTEX_COLOR': ValueCompiler.node_color_attribute,
+    'ATTRIBUTE': ValueCompiler.node_attribute,
     'UVMAP': ValueCompiler.node_uv_map,
     'NEW_GEOMETRY': ValueCompiler.node_geometry,
     'LIGHT_PATH': ValueCompiler.node_light_path,
