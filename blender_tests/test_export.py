@@ -134,7 +134,7 @@ def test_collection_instances_are_baked_and_read_once(scene, export, monkeypatch
     add_camera()
     reads = []
     read_mesh = geometry.read_mesh
-    monkeypatch.setattr(geometry, "read_mesh", lambda mesh: reads.append(mesh.name) or read_mesh(mesh))
+    monkeypatch.setattr(geometry, "read_mesh", lambda mesh, *args: reads.append(mesh.name) or read_mesh(mesh, *args))
     stuff = bpy.data.collections.new("Stuff")     # instanced only, not in the scene itself
     add_mesh("Cube", collection=stuff)
     for name, location, angle in [("InstA", (10, 0, 0), 0.0), ("InstB", (0, 10, 0), math.pi)]:
@@ -847,9 +847,57 @@ def test_image_texture_drives_base_color_per_hit(scene, export):
 
 
 def test_unsupported_output_of_a_supported_node_warns(scene, export):
-    mat, diffuse = shader_material("Generated", 'ShaderNodeBsdfDiffuse')
+    mat, diffuse = shader_material("CameraCoords", 'ShaderNodeBsdfDiffuse')
     coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
-    mat.node_tree.links.new(coords.outputs['Generated'], diffuse.inputs['Color'])
+    mat.node_tree.links.new(coords.outputs['Camera'], diffuse.inputs['Color'])
     _, warnings = export_material(export, mat)
-    assert warnings == [f"material 'Generated': output 'Generated' of node '{coords.name}' "
+    assert warnings == [f"material 'CameraCoords': output 'Camera' of node '{coords.name}' "
                         "(Texture Coordinate) is not supported; used 0"]
+
+
+def test_object_and_generated_coordinates_of_instances(scene, export):
+    """Two objects sharing one mesh, each moved, turned and scaled: every vertex carries the
+    mesh's own position (Object) and its place in the mesh's texture space (Generated)."""
+    add_camera()
+    mat, _ = shader_material("Noisy", 'ShaderNodeBsdfDiffuse')
+    noise = mat.node_tree.nodes.new('ShaderNodeTexNoise')      # its default vector: Generated
+    mat.node_tree.links.new(noise.outputs['Fac'], mat.node_tree.nodes['Diffuse BSDF'].inputs['Roughness'])
+    verts = [(x * 0.5 + 1.0, y * 2.0, z * 0.25 - 3.0) for x, y, z in CUBE_VERTS]   # off-centre box
+    a = add_mesh("A", verts=verts, materials=[mat])
+    b = bpy.data.objects.new("B", a.data)
+    bpy.context.scene.collection.objects.link(b)
+    a.location, a.rotation_euler = (1, 2, 3), (0.3, 0, 1.0)
+    b.location, b.scale = (-4, 0, 1), (2, 3, -1)           # mirrored too
+    sd = export()
+    assert sd.warnings == []
+    assert sd.texture_coords is not None and sd.texture_coords.shape == (len(sd.positions), 6)
+    per_vertex = sd.texture_coords
+    for name, first, count in sd.objects:
+        ob = bpy.data.objects[name]
+        used = np.unique(sd.triangles[first:first + count])
+        world = np.c_[sd.positions[used], np.ones(len(used))]
+        local = (np.linalg.inv(np.array(ob.matrix_world)) @ world.T).T[:, :3]
+        np.testing.assert_allclose(per_vertex[used, :3], local, atol=1e-5)
+        lo, hi = np.min(verts, axis=0), np.max(verts, axis=0)   # auto texture space: the bounds
+        np.testing.assert_allclose(per_vertex[used, 3:], (local - lo) / (hi - lo), atol=1e-5)
+
+
+def test_scenes_without_generated_or_object_coordinates_do_not_export_them(scene, export):
+    add_camera()
+    mat, _ = shader_material("Plain", 'ShaderNodeBsdfDiffuse')
+    coords = mat.node_tree.nodes.new('ShaderNodeTexCoord')
+    mat.node_tree.links.new(coords.outputs['UV'], mat.node_tree.nodes['Diffuse BSDF'].inputs['Color'])
+    add_mesh("Cube", materials=[mat])
+    sd = export()
+    assert sd.texture_coords is None and sd.instance_info is None and sd.triangle_instance is None
+    assert sd.corner_colors is None
+
+
+def test_an_attribute_that_is_not_exported_warns(scene, export):
+    mat, diffuse = shader_material("Attr", 'ShaderNodeBsdfDiffuse')
+    attr = mat.node_tree.nodes.new('ShaderNodeAttribute')
+    attr.attribute_type, attr.attribute_name = 'OBJECT', 'my_prop'
+    mat.node_tree.links.new(attr.outputs['Color'], diffuse.inputs['Color'])
+    _, warnings = export_material(export, mat)
+    assert warnings == [f"material 'Attr': Attribute '{attr.name}': object attribute 'my_prop' is "
+                        "not exported (only the render colour attribute and UV map are); used 0"]

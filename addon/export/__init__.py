@@ -10,13 +10,14 @@ Object.visible_get() is not used: it answers for the viewport, not for the rende
 """
 import numpy as np
 
-from tempera import SceneData
+from tempera import SceneData, _core
 
 from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
 from .render_settings import warn_unsupported_settings
+from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
 from .world import export_world
 
@@ -36,7 +37,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
     materials = MaterialTable()
-    geometry = GeometryCollector(materials, log)
+    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
 
@@ -49,7 +50,10 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         objects[ob.name] = ob
         if ob.type == 'MESH':
             # Copy now: the iterator reuses this memory for the next instance.
-            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst))
+            # Cycles' Random: an instance's own id, else one hashed from the object's name.
+            random_id = inst.random_id if inst.is_instance else _core.object_random_id(ob.name)
+            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst),
+                         random_id)
         elif ob.type == 'LIGHT':
             light = export_light(ob, np.array(inst.matrix_world, np.float64), log)
             if light is not None:
@@ -60,15 +64,22 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
 
     warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
-    arrays = geometry.bake()
+    translated = materials.translate(log)
+    programs = [m.program for m in translated if m.program is not None]
+    arrays = geometry.bake(texture_coords=any(reads_inputs(p, TEXTURE_COORDS) for p in programs),
+                           instance_info=any(reads_inputs(p, OBJECT_INFO) for p in programs))
     return SceneData(
         positions=arrays['positions'],
         triangles=arrays['triangles'],
         normals=arrays['normals'],
         material_ids=arrays['material_ids'],
         uvs=arrays['uvs'],
+        texture_coords=arrays['texture_coords'],
+        corner_colors=arrays['corner_colors'],
+        triangle_instance=arrays['triangle_instance'],
+        instance_info=arrays['instance_info'],
         objects=arrays['objects'],
-        materials=materials.translate(log),
+        materials=translated,
         camera=camera,
         lights=lights,
         world=export_world(depsgraph.scene_eval.world, log),
@@ -76,6 +87,15 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         filter_width=_filter_width(scene, log),
         warnings=log.messages,
     )
+
+
+def _uses_color_attributes() -> bool:
+    """Whether some material or node group has a Color Attribute or Attribute node: then the
+    meshes' render colour attributes are read (a cheap scan, before the meshes are)."""
+    import bpy
+    trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
+    trees += list(bpy.data.node_groups)
+    return any(node.type in ('VERTEX_COLOR', 'ATTRIBUTE') for tree in trees for node in tree.nodes)
 
 
 def _instance_name(inst) -> str:

@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from tempera import _core
+
 # Instances of one mesh are transformed in batches of about this many triangles,
 # which bounds the float64 temporaries.
 BATCH_TRIANGLES = 1 << 20
@@ -26,14 +28,19 @@ class MeshArrays:
     uvs: np.ndarray | None    # (T, 3, 2) float32
     slots: np.ndarray         # (T,) int32 material slot per triangle
     used_slots: np.ndarray    # the distinct values of slots
+    # Blender's texture space (texspace_location, texspace_size): the box Generated
+    # coordinates map to [0, 1]; auto texture space makes it the mesh's bounds.
+    texspace: tuple = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    colors: np.ndarray | None = None   # (T, 3, 4) float32: the render colour attribute
 
     @property
     def num_triangles(self) -> int:
         return len(self.triangles)
 
 
-def read_mesh(mesh) -> MeshArrays:
-    """Copy a mesh's triangles out of Blender through the foreach_get fast paths."""
+def read_mesh(mesh, colors: bool = False) -> MeshArrays:
+    """Copy a mesh's triangles out of Blender through the foreach_get fast paths; with
+    `colors`, also its render colour attribute per corner."""
     if len(mesh.vertices) == 0:  # a mesh without vertices has no 'position' attribute either
         return MeshArrays(positions=np.zeros((0, 3), np.float32),
                           triangles=np.zeros((0, 3), np.int32),
@@ -80,7 +87,34 @@ def read_mesh(mesh) -> MeshArrays:
         uvs=uvs,
         slots=slots,
         used_slots=np.unique(slots),
+        texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
+        colors=_corner_colors(mesh, corners, corner_vert) if colors else None,
     )
+
+
+def _corner_colors(mesh, corners, corner_vert):
+    """The render colour attribute (scene linear RGBA) at each triangle corner, or None."""
+    attributes = mesh.color_attributes
+    index = attributes.render_color_index
+    if not (0 <= index < len(attributes)):
+        return None
+    layer = attributes[index]
+    values = np.empty(len(layer.data) * 4, np.float32)
+    layer.data.foreach_get('color', values)        # linear, for byte colours too
+    values = values.reshape(-1, 4)
+    if layer.domain == 'POINT':
+        values = values[corner_vert]
+    elif layer.domain != 'CORNER':
+        return None
+    return values[corners].reshape(-1, 3, 4)
+
+
+def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
+    """Cycles' Generated coordinates: the texture space box (location +- size) onto [0, 1];
+    a zero size maps its axis to 0.5, as in Cycles."""
+    loc, size = (np.asarray(v, np.float64) for v in texspace)
+    inv = np.divide(0.5, size, out=np.zeros(3), where=size != 0)
+    return (positions - loc) * inv + 0.5
 
 
 def _render_uv_layer(mesh):
@@ -95,6 +129,7 @@ class Instance(NamedTuple):
     matrix: np.ndarray        # (4, 4) float64 object to world
     material_lut: np.ndarray  # (max slot + 1,) int32: slot -> SceneData material id
     name: str
+    info: np.ndarray | None = None   # the Object Info row (_core.InstanceInfo columns)
 
 
 # Cycles' per-object ray visibility; Tempera renders every object visible to every ray.
@@ -103,22 +138,24 @@ RAY_VISIBILITY = ('visible_camera', 'visible_diffuse', 'visible_glossy',
 
 
 class GeometryCollector:
-    def __init__(self, materials, log):
+    def __init__(self, materials, log, colors=False):
         self.materials = materials    # MaterialTable
         self.log = log
+        self.colors = colors          # read the render colour attributes (a material uses them)
         self._meshes = {}             # mesh pointer -> MeshArrays
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
 
-    def add(self, ob, matrix: np.ndarray, name: str) -> None:
-        """Record one evaluated mesh object (or instance of one) placed by `matrix`."""
+    def add(self, ob, matrix: np.ndarray, name: str, random_id: int = 0) -> None:
+        """Record one evaluated mesh object (or instance of one) placed by `matrix`;
+        `random_id` is the depsgraph instance's, which Object Info's Random derives from."""
         if _det3(matrix) == 0.0:
             return      # scaled to nothing: it cannot be seen (a common way to hide objects)
         mesh = ob.data
         key = mesh.as_pointer()
         arrays = self._meshes.get(key)
         if arrays is None:
-            arrays = self._meshes[key] = read_mesh(mesh)
+            arrays = self._meshes[key] = read_mesh(mesh, self.colors)
             self._instances[key] = []
         if arrays.num_triangles == 0:
             return
@@ -128,7 +165,7 @@ class GeometryCollector:
         if lut is None:
             lut = self._luts[lut_key] = self._material_lut(ob, arrays)
             self._check_object(ob)
-        self._instances[key].append(Instance(matrix, lut, name))
+        self._instances[key].append(Instance(matrix, lut, name, _instance_info(ob, matrix, random_id)))
 
     def _check_object(self, ob):
         hidden = [flag for flag in RAY_VISIBILITY if not getattr(ob, flag, True)]
@@ -148,8 +185,9 @@ class GeometryCollector:
             lut[s] = self.materials.id_of(mat)
         return lut
 
-    def bake(self) -> dict:
-        """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs, objects.
+    def bake(self, texture_coords: bool = False, instance_info: bool = False) -> dict:
+        """World-space arrays for SceneData: positions, triangles, normals, material_ids, uvs,
+        objects, and with `texture_coords` the per-vertex Object and Generated coordinates.
 
         Each mesh's local arrays are released once its instances are written.
         """
@@ -165,7 +203,12 @@ class GeometryCollector:
             'normals': np.empty((num_t, 3, 3), np.float32),
             'material_ids': np.empty(num_t, np.int32),
             'uvs': np.zeros((num_t, 3, 2), np.float32) if has_uvs else None,
+            'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
+            'corner_colors': (np.zeros((num_t, 3, 4), np.float32)
+                              if any(m.colors is not None for m, _ in groups) else None),
             'objects': [],
+            'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
+            'instance_info': [] if instance_info else None,
         }
         v0 = t0 = 0
         while groups:
@@ -176,9 +219,28 @@ class GeometryCollector:
                 batch = instances[i:i + per_batch]
                 _bake_batch(mesh, batch, out, v0, t0)
                 out['objects'].extend((inst.name, t0 + j * nt, nt) for j, inst in enumerate(batch))
+                if instance_info:
+                    first = len(out['instance_info'])
+                    out['instance_info'].extend(inst.info for inst in batch)
+                    out['triangle_instance'][t0:t0 + len(batch) * nt] = np.repeat(
+                        np.arange(first, first + len(batch), dtype=np.int32), nt)
                 v0 += len(batch) * nv
                 t0 += len(batch) * nt
+        if instance_info:
+            out['instance_info'] = np.array(out['instance_info'], np.float32).reshape(
+                -1, _core.InstanceInfo.WIDTH.value)
         return out
+
+
+def _instance_info(ob, matrix, random_id):
+    """Object Info's values for one instance; Random is Cycles': the instance's 32-bit id
+    over 2^32 - 1."""
+    c = _core.InstanceInfo
+    row = np.zeros(c.WIDTH.value, np.float32)
+    row[c.LOCATION.value:c.LOCATION.value + 3] = matrix[:3, 3]
+    row[c.COLOR.value:c.COLOR.value + 4] = tuple(ob.color)
+    row[c.RANDOM.value] = (random_id & 0xFFFFFFFF) / float(0xFFFFFFFF)
+    return row
 
 
 def _det3(m: np.ndarray) -> float:
@@ -221,8 +283,16 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
     normals = normals.reshape(k, nt, 3, 3)
 
     np.add(mesh.triangles, (v0 + nv * np.arange(k, dtype=np.int32))[:, None, None], out=triangles)
+    if out['texture_coords'] is not None:
+        # Object and Generated coordinates are the mesh's, the same for every instance.
+        coords = out['texture_coords'][v0:v0 + k * nv].reshape(k, nv, 6)
+        coords[:, :, :3] = mesh.positions
+        coords[:, :, 3:] = generated_coords(mesh.positions, mesh.texspace)
     if uvs is not None and mesh.uvs is not None:
         uvs[:] = mesh.uvs
+    colors = None if out['corner_colors'] is None else out['corner_colors'][t0:t0 + k * nt].reshape(k, nt, 3, 4)
+    if colors is not None and mesh.colors is not None:
+        colors[:] = mesh.colors
 
     # A mirroring matrix turns the winding around; swapping two corners restores it, so the
     # geometric normal (v1 - v0) x (v2 - v0) keeps pointing to the same side as in Blender.
@@ -233,6 +303,8 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
         normals[mirrored] = normals[mirrored][:, :, swap]
         if uvs is not None:
             uvs[mirrored] = uvs[mirrored][:, :, swap]
+        if colors is not None:
+            colors[mirrored] = colors[mirrored][:, :, swap]
 
     luts = np.stack([inst.material_lut for inst in batch])     # same length: same mesh
     out['material_ids'][t0:t0 + k * nt] = luts[:, mesh.slots].reshape(-1)

@@ -6,7 +6,10 @@
 
 #include <array>
 
+#include "instance_info.h"
+#include "procedural/hash.h"
 #include "material.h"
+#include "procedural_mode.h"
 #include "shading_program.h"
 
 namespace nb = nanobind;
@@ -31,7 +34,9 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(Op, ColorConvert) TEMPERA_VALUE(Op, Luminance) TEMPERA_VALUE(Op, Smoothstep)
         TEMPERA_VALUE(Op, Ramp) TEMPERA_VALUE(Op, Curves) TEMPERA_VALUE(Op, Input)
         TEMPERA_VALUE(Op, Fresnel) TEMPERA_VALUE(Op, LayerWeight) TEMPERA_VALUE(Op, Bump)
-        TEMPERA_VALUE(Op, NormalMap) TEMPERA_VALUE(Op, ImageTexture);
+        TEMPERA_VALUE(Op, NormalMap) TEMPERA_VALUE(Op, ImageTexture)
+        TEMPERA_VALUE(Op, Checker) TEMPERA_VALUE(Op, Gradient) TEMPERA_VALUE(Op, Noise)
+        TEMPERA_VALUE(Op, Voronoi) TEMPERA_VALUE(Op, Wave);
     nb::enum_<MathOp>(m, "MathOp")
         TEMPERA_VALUE(MathOp, ADD) TEMPERA_VALUE(MathOp, SUBTRACT) TEMPERA_VALUE(MathOp, MULTIPLY)
         TEMPERA_VALUE(MathOp, DIVIDE) TEMPERA_VALUE(MathOp, MULTIPLY_ADD) TEMPERA_VALUE(MathOp, POWER)
@@ -70,7 +75,34 @@ void bind_materials(nb::module_& m) {
         TEMPERA_VALUE(InputKind, UV) TEMPERA_VALUE(InputKind, BACKFACING)
         TEMPERA_VALUE(InputKind, IS_CAMERA_RAY) TEMPERA_VALUE(InputKind, RAY_DEPTH)
         TEMPERA_VALUE(InputKind, RAY_LENGTH) TEMPERA_VALUE(InputKind, TANGENT)
-        TEMPERA_VALUE(InputKind, REFLECTION);
+        TEMPERA_VALUE(InputKind, REFLECTION) TEMPERA_VALUE(InputKind, GENERATED)
+        TEMPERA_VALUE(InputKind, OBJECT) TEMPERA_VALUE(InputKind, OBJECT_LOCATION)
+        TEMPERA_VALUE(InputKind, OBJECT_COLOR) TEMPERA_VALUE(InputKind, OBJECT_ALPHA)
+        TEMPERA_VALUE(InputKind, OBJECT_RANDOM) TEMPERA_VALUE(InputKind, COLOR_ATTRIBUTE)
+        TEMPERA_VALUE(InputKind, COLOR_ATTRIBUTE_ALPHA);
+    nb::enum_<InstanceInfo>(m, "InstanceInfo", "Columns of SceneData.instance_info (instance_info.h).")
+        .value("LOCATION", kInstanceLocation).value("COLOR", kInstanceColor)
+        .value("RANDOM", kInstanceRandom).value("WIDTH", kInstanceInfoWidth);
+    m.def("object_random_id", [](const std::string& name) {
+        // Cycles' id of an object that is not an instance: its name's string hash
+        // (h = 37 h + byte), then lookup3 of (h, 0).
+        uint32_t h = 0;
+        for (unsigned char ch : name) h = h * 37u + ch;
+        return procedural::hash_uint(h, 0u);
+    }, nb::arg("name"), "The random id Cycles gives a real (not instanced) object, from its name.");
+    // The procedural texture nodes' settings as an instruction mode (procedural_mode.h); the
+    // enums are those of _core.procedural.
+    m.def("noise_mode", [](int dimensions, procedural::NoiseType type, bool normalize, bool color) {
+        return NoiseMode{dimensions, type, normalize, color}.encode();
+    }, nb::arg("dimensions"), nb::arg("type"), nb::arg("normalize"), nb::arg("color"));
+    m.def("voronoi_mode", [](int dimensions, procedural::VoronoiFeature feature,
+                             procedural::VoronoiMetric metric, bool normalize) {
+        return VoronoiMode{dimensions, feature, metric, normalize}.encode();
+    }, nb::arg("dimensions"), nb::arg("feature"), nb::arg("metric"), nb::arg("normalize"));
+    m.def("wave_mode", [](procedural::WaveType type, procedural::WaveBandsDirection bands,
+                          procedural::WaveRingsDirection rings, procedural::WaveProfile profile) {
+        return WaveMode{type, bands, rings, profile}.encode();
+    }, nb::arg("type"), nb::arg("bands_direction"), nb::arg("rings_direction"), nb::arg("profile"));
     nb::enum_<NormalSpace>(m, "NormalSpace")
         TEMPERA_VALUE(NormalSpace, TANGENT) TEMPERA_VALUE(NormalSpace, WORLD);
     nb::enum_<LobeKind>(m, "LobeKind")
@@ -134,7 +166,7 @@ void bind_materials(nb::module_& m) {
     m.def("run_program",
           [](ShadingProgram program, std::array<float, 3> p, std::array<float, 3> normal,
              std::array<float, 3> wo, std::array<float, 2> uv, bool backfacing, int depth,
-             float step) {
+             float step, std::array<float, 6> texture_coords) {
               program.validate("run_program");
               program.fold();
               ShadingPoint sp;
@@ -149,6 +181,8 @@ void bind_materials(nb::module_& m) {
               sp.uv_tangent = f.s;
               sp.dp_dx = f.s * step;
               sp.dp_dy = f.t * step;
+              // The same Object and Generated coordinates at all three corners (no bump change).
+              for (auto& corner : sp.texture_coords) corner = texture_coords.data();
               std::vector<float> regs = program.registers;
               program.run(sp, regs.data());
               return nb::make_tuple(regs, program.code.size());
@@ -157,8 +191,10 @@ void bind_materials(nb::module_& m) {
           nb::arg("normal") = std::array<float, 3>{0, 0, 1},
           nb::arg("wo") = std::array<float, 3>{0, 0, 1}, nb::arg("uv") = std::array<float, 2>{0, 0},
           nb::arg("backfacing") = false, nb::arg("depth") = 0, nb::arg("step") = 1e-3f,
+          nb::arg("texture_coords") = std::array<float, 6>{0, 0, 0, 0, 0, 0},
           "Folds and runs a program at a shading point with the given inputs (the bump offsets "
-          "are `step` along the normal's tangent frame, with no UV change): (registers, "
+          "are `step` along the normal's tangent frame, with no UV change; texture_coords are the "
+          "Object then Generated coordinates): (registers, "
           "instructions left after folding). A test hook.");
 }
 

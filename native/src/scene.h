@@ -45,6 +45,16 @@ struct Scene {
     const float* normals = nullptr;     // 9 floats per triangle
     const int32_t* material_ids = nullptr;
     const float* uvs = nullptr;         // 6 floats per triangle (u, v per corner), or none
+    // 6 floats per vertex (object xyz, generated xyz), or none: exported only when some
+    // material reads the Object or Generated texture coordinates.
+    const float* texture_coords = nullptr;
+    // Per triangle its instance, and per instance its Object Info row (instance_info.h),
+    // or none: exported only when some material reads Object Info.
+    const int32_t* triangle_instance = nullptr;
+    const float* instance_info = nullptr;
+    // 12 floats per triangle (RGBA per corner) of the render colour attribute, or none:
+    // exported only when some material has a Color Attribute node.
+    const float* corner_colors = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;

@@ -145,6 +145,16 @@ class SceneData:
     lights: list = field(default_factory=list)  # [Light]
     world: World | tuple = (0.0, 0.0, 0.0)    # a World, or a constant background radiance
     uvs: np.ndarray | None = None             # (T, 3, 2) float32, optional
+    # (V, 6) float32 per vertex: object-space xyz, then Generated xyz; only when a material
+    # reads the Object or Generated texture coordinates (else those read 0).
+    texture_coords: np.ndarray | None = None
+    # Object Info, only when a material reads it: per triangle its instance (T,) int32, and
+    # per instance a row of _core.InstanceInfo columns (N, InstanceInfo.WIDTH) float32.
+    triangle_instance: np.ndarray | None = None
+    instance_info: np.ndarray | None = None
+    # (T, 3, 4) float32: the render colour attribute per corner, only when a material has a
+    # Color Attribute node.
+    corner_colors: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -184,6 +194,23 @@ class SceneData:
         self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3, 3)
         self.material_ids = np.ascontiguousarray(self.material_ids, np.int32).reshape(-1)
         T = self.num_triangles
+        if self.texture_coords is not None:
+            self.texture_coords = np.ascontiguousarray(self.texture_coords, np.float32).reshape(-1, 6)
+            if len(self.texture_coords) != len(self.positions):
+                raise SceneError("texture_coords need one row per vertex")
+            if not np.isfinite(self.texture_coords).all():
+                raise SceneError("an Object or Generated texture coordinate is NaN or infinite")
+        if self.corner_colors is not None:
+            self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
+            if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
+                raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
+        if (self.instance_info is None) != (self.triangle_instance is None):
+            raise SceneError("instance_info and triangle_instance go together")
+        if self.instance_info is not None:
+            self.instance_info = np.ascontiguousarray(self.instance_info, np.float32)
+            self.triangle_instance = np.ascontiguousarray(self.triangle_instance, np.int32).reshape(-1)
+            if len(self.triangle_instance) != T or not np.isfinite(self.instance_info).all():
+                raise SceneError("Object Info needs one instance per triangle and finite values")
         if self.normals.shape[0] != T or self.material_ids.shape[0] != T:
             raise SceneError("normals and material ids need one entry per triangle")
         if T and (self.triangles.min() < 0 or self.triangles.max() >= len(self.positions)):
@@ -259,3 +286,7 @@ class SceneData:
         self.material_ids = np.ascontiguousarray(self.material_ids[keep])
         if self.uvs is not None:
             self.uvs = np.ascontiguousarray(self.uvs[keep])
+        if self.triangle_instance is not None:
+            self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
+        if self.corner_colors is not None:
+            self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])

@@ -12,7 +12,18 @@ from .closures import GREY, ClosureCompiler
 from .graph import active_output, source
 from .values import ValueCompiler
 
-__all__ = ["translate_material", "GREY"]
+__all__ = ["translate_material", "reads_inputs", "TEXTURE_COORDS", "OBJECT_INFO", "GREY"]
+
+# Inputs whose data the geometry exports only for scenes that read them.
+TEXTURE_COORDS = ('GENERATED', 'OBJECT')
+OBJECT_INFO = ('OBJECT_LOCATION', 'OBJECT_COLOR', 'OBJECT_ALPHA', 'OBJECT_RANDOM')
+
+
+def reads_inputs(program, names) -> bool:
+    """Whether a program reads any of these shading-point inputs."""
+    from tempera import _core
+    kinds = {getattr(_core.InputKind, n).value for n in names}
+    return any(i[0] == _core.Op.Input and i[1] in kinds for i in program.code)
 
 
 def translate_material(mat, log) -> Material:
@@ -26,6 +37,7 @@ def translate_material(mat, log) -> Material:
     program = Program()
     values = ValueCompiler(program, owner, log)
     values.render_uv = _render_uv_names(mat)
+    values.render_colors = _render_color_names(mat)
     closures = ClosureCompiler(values)
     closure = closures.closure(output.inputs['Surface'])
     normal = _material_normal(closures, values)
@@ -42,6 +54,18 @@ def _render_uv_names(mat):
 
     return {layer.name for mesh in bpy.data.meshes if mesh.materials.get(mat.name) is not None
             for layer in mesh.uv_layers if layer.active_render}
+
+
+def _render_color_names(mat):
+    import bpy
+
+    names = set()
+    for mesh in bpy.data.meshes:
+        if mesh.materials.get(mat.name) is not None:
+            attributes = mesh.color_attributes
+            if 0 <= attributes.render_color_index < len(attributes):
+                names.add(attributes[attributes.render_color_index].name)
+    return names
 
 
 def _material_normal(closures, values):

@@ -50,6 +50,7 @@ class ValueCompiler:
         self._cache = {}
         self.tangent = None      # the anisotropy tangent, when a BSDF links one
         self.render_uv = set()   # names of the render UV maps of the meshes using it
+        self.render_colors = set()  # names of their render colour attributes
 
     # Values and conversions
 
@@ -142,9 +143,26 @@ class ValueCompiler:
 
     def input(self, kind, variant=0):
         kind = getattr(_core.InputKind, kind)
-        width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH') else 3
+        width = 1 if kind.name in ('BACKFACING', 'IS_CAMERA_RAY', 'RAY_DEPTH', 'RAY_LENGTH',
+                                   'OBJECT_ALPHA', 'OBJECT_RANDOM', 'COLOR_ATTRIBUTE_ALPHA') else 3
         return self.p.emit(Op.Input, width, mode=kind, widths=(0, 0, 0), reads_point=True,
-                           literal_a=variant if kind.name in ('POSITION', 'UV') else 0)
+                           literal_a=variant if kind.name in self.OFFSET_INPUTS else 0)
+
+    OFFSET_INPUTS = ('POSITION', 'UV', 'GENERATED', 'OBJECT')   # move with the bump offsets
+
+    def pack(self, values):
+        """Scalars as one block of consecutive registers (a texture's inputs)."""
+        if not any(isinstance(v, Reg) for v in values):
+            return self.p.const(tuple(values), len(values))
+        values = list(values) + [0.0] * (-len(values) % 3)
+        for v in values:
+            self.p.reg(v, 1)       # store the constants first: the Combines below are then adjacent
+        first = None
+        for i in range(0, len(values), 3):
+            r = self.p.emit(Op.Combine, 3, *values[i:i + 3])
+            first = r.index if first is None else first
+            assert r.index == first + i
+        return Reg(first, len(values), True)
 
     # Nodes
 
@@ -340,8 +358,123 @@ class ValueCompiler:
     # Inputs
 
     def node_tex_coord(self, node, context, variant):
-        # Unlisted outputs (Generated, Object, Normal, Camera, Window) warn in value().
-        return {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
+        # Unlisted outputs (Normal, Camera, Window) warn in value().
+        if node.object is not None and node.outputs['Object'].is_linked:
+            self.warn(f"Texture Coordinate {where(node, context)}: the Object output relative to "
+                      f"object '{node.object.name}' is not supported; used the shaded object's own")
+        out = {'UV': self.input('UV', variant), 'Reflection': self.input('REFLECTION')}
+        # Only when linked: reading them makes the scene export them (reads_texture_coords).
+        for name in ('Generated', 'Object'):
+            if node.outputs[name].is_linked:
+                out[name] = self.input(name.upper(), variant)
+        return out
+
+    # Procedural textures (native/src/procedural; the opcodes take the vector and one block
+    # of the node's scalar inputs, the settings packed by the core's *_mode functions)
+
+    def _texture_vector(self, node, context, variant):
+        """The Vector input; unlinked, Cycles' default: the Generated coordinates."""
+        self._check_texture_mapping(node, context)
+        vector = socket(node.inputs, 'Vector')
+        if not vector.enabled:
+            return (0.0, 0.0, 0.0)             # 1D noise and Voronoi read only W
+        if self.linked(vector, context):
+            return self._in(node, 'Vector', context, variant)
+        return self.input('GENERATED', variant)
+
+    def _check_texture_mapping(self, node, context):
+        m = getattr(node, 'texture_mapping', None)
+        if m is None:
+            return
+        identity = (tuple(m.translation) == (0, 0, 0) and tuple(m.rotation) == (0, 0, 0)
+                    and tuple(m.scale) == (1, 1, 1) and not m.use_min and not m.use_max
+                    and (m.mapping_x, m.mapping_y, m.mapping_z) == ('X', 'Y', 'Z'))
+        if not identity:
+            self.warn(f"{node.bl_label} {where(node, context)}: its Texture Mapping panel is not "
+                      f"supported; used the identity mapping (a Mapping node is)")
+
+    def _scalars(self, node, names, context, variant):
+        return self.pack([self._in(node, k, context, variant) for k in names])
+
+    def node_tex_checker(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        fac = self.p.emit(Op.Checker, 1, v, self._in(node, 'Scale', context, variant), widths=(3, 1))
+        color = self.mix_vec(fac, self._in(node, 'Color2', context, variant),
+                             self._in(node, 'Color1', context, variant))
+        return {'Fac': fac, 'Color': color}
+
+    def node_tex_gradient(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        mode = getattr(_core.procedural.GradientType, node.gradient_type).value
+        fac = self.p.emit(Op.Gradient, 1, v, mode=mode, widths=(3, 0, 0))
+        return {'Fac': fac, 'Color': self.p.emit(Op.Splat, 3, fac, widths=(1,))}
+
+    def node_tex_noise(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('W', 'Scale', 'Detail', 'Roughness', 'Lacunarity', 'Offset',
+                                     'Gain', 'Distortion'), context, variant)
+        mode = _core.noise_mode(int(node.noise_dimensions[0]),
+                                getattr(_core.procedural.NoiseType, node.noise_type),
+                                bool(node.normalize), node.outputs['Color'].is_linked)
+        r = self.p.emit(Op.Noise, 4, v, Reg(block.index, 8, block.varying), mode=mode,
+                        widths=(3, 8, 0))
+        return {'Fac': r.lane(0), 'Color': Reg(r.index + 1, 3, r.varying)}
+
+    def node_tex_voronoi(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('W', 'Scale', 'Detail', 'Roughness', 'Lacunarity',
+                                     'Smoothness', 'Exponent', 'Randomness'), context, variant)
+        mode = _core.voronoi_mode(int(node.voronoi_dimensions[0]),
+                                  getattr(_core.procedural.VoronoiFeature, node.feature),
+                                  getattr(_core.procedural.VoronoiMetric, node.distance),
+                                  bool(node.normalize))
+        r = self.p.emit(Op.Voronoi, 9, v, Reg(block.index, 8, block.varying), mode=mode,
+                        widths=(3, 8, 0))
+        return {'Distance': r.lane(0), 'Color': Reg(r.index + 1, 3, r.varying),
+                'Position': Reg(r.index + 4, 3, r.varying), 'W': r.lane(7), 'Radius': r.lane(8)}
+
+    def node_tex_wave(self, node, context, variant):
+        v = self._texture_vector(node, context, variant)
+        block = self._scalars(node, ('Scale', 'Distortion', 'Detail', 'Detail Scale',
+                                     'Detail Roughness', 'Phase Offset'), context, variant)
+        p = _core.procedural
+        mode = _core.wave_mode(getattr(p.WaveType, node.wave_type),
+                               getattr(p.WaveBandsDirection, node.bands_direction),
+                               getattr(p.WaveRingsDirection, node.rings_direction),
+                               getattr(p.WaveProfile, node.wave_profile))
+        fac = self.p.emit(Op.Wave, 1, v, Reg(block.index, 6, block.varying), mode=mode,
+                          widths=(3, 6, 0))
+        return {'Fac': fac, 'Color': self.p.emit(Op.Splat, 3, fac, widths=(1,))}
+
+    def node_object_info(self, node, context, variant):
+        # Material Index, Pass Index and Object Index are not exported: they warn in value().
+        names = {'Location': 'OBJECT_LOCATION', 'Color': 'OBJECT_COLOR', 'Alpha': 'OBJECT_ALPHA',
+                 'Random': 'OBJECT_RANDOM'}
+        # Only the linked outputs: reading them makes the scene export Object Info.
+        return {k: self.input(v) for k, v in names.items() if node.outputs[k].is_linked}
+
+    def node_color_attribute(self, node, context, variant):
+        if node.layer_name and node.layer_name not in self.render_colors:
+            self.warn(f"Color Attribute {where(node, context)} names colour attribute "
+                      f"'{node.layer_name}'; only the render colour attribute is exported, used that")
+        return {'Color': self.input('COLOR_ATTRIBUTE'), 'Alpha': self.input('COLOR_ATTRIBUTE_ALPHA')}
+
+    def node_attribute(self, node, context, variant):
+        """The Attribute node, for what the exporter has: the render colour attribute and the
+        render UV map, by name (Cycles' Fac is the average of the colour)."""
+        name = node.attribute_name
+        if node.attribute_type == 'GEOMETRY' and name in self.render_colors:
+            color, alpha = self.input('COLOR_ATTRIBUTE'), self.input('COLOR_ATTRIBUTE_ALPHA')
+        elif node.attribute_type == 'GEOMETRY' and name in self.render_uv:
+            color, alpha = self.input('UV', variant), 1.0
+        else:
+            self.warn(f"Attribute {where(node, context)}: {node.attribute_type.lower()} attribute "
+                      f"'{name}' is not exported (only the render colour attribute and UV map "
+                      f"are); used 0")
+            return {'Color': (0.0,) * 3, 'Vector': (0.0,) * 3, 'Fac': 0.0, 'Alpha': 0.0}
+        fac = self.math('MULTIPLY', self.math('ADD', self.math('ADD', color.lane(0), color.lane(1)),
+                                              color.lane(2)), 1.0 / 3.0)
+        return {'Color': color, 'Vector': color, 'Fac': fac, 'Alpha': alpha}
 
     def node_uv_map(self, node, context, variant):
         if node.uv_map and node.uv_map not in self.render_uv:
@@ -487,6 +620,9 @@ HANDLERS = {
     'BRIGHTCONTRAST': ValueCompiler.node_bright_contrast,
     'RGBTOBW': ValueCompiler.node_rgb_to_bw,
     'TEX_COORD': ValueCompiler.node_tex_coord,
+    'OBJECT_INFO': ValueCompiler.node_object_info,
+    'VERTEX_COLOR': ValueCompiler.node_color_attribute,
+    'ATTRIBUTE': ValueCompiler.node_attribute,
     'UVMAP': ValueCompiler.node_uv_map,
     'NEW_GEOMETRY': ValueCompiler.node_geometry,
     'LIGHT_PATH': ValueCompiler.node_light_path,
@@ -496,4 +632,9 @@ HANDLERS = {
     'BUMP': ValueCompiler.node_bump,
     'NORMAL_MAP': ValueCompiler.node_normal_map,
     'TEX_IMAGE': ValueCompiler.node_image_texture,
+    'TEX_CHECKER': ValueCompiler.node_tex_checker,
+    'TEX_GRADIENT': ValueCompiler.node_tex_gradient,
+    'TEX_NOISE': ValueCompiler.node_tex_noise,
+    'TEX_VORONOI': ValueCompiler.node_tex_voronoi,
+    'TEX_WAVE': ValueCompiler.node_tex_wave,
 }
