@@ -1,7 +1,8 @@
 """The one-line status Blender shows above the render (RenderEngine.update_stats).
 
 It reads whatever keys Renderer.stats() has: the Metropolis ones (mutations, acceptance and
-swap rates per level) appear as the core starts reporting them.
+swap rates per level, and for a ladder its barrier, round trips and tempered restarts)
+appear as the core starts reporting them.
 """
 
 NAMES = {"pt": "Path Tracing", "pssmlt": "PSSMLT", "remlt": "REMLT"}
@@ -23,6 +24,10 @@ def status_line(stats: dict, progress: float, spp_budget=None) -> str:
         parts.append(f"Acceptance {percentages(stats['acceptance'])}")
     if stats.get("swap_acceptance"):
         parts.append(f"Swaps {percentages(stats['swap_acceptance'])}")
+        parts.append(f"Barrier {float(stats.get('barrier', 0.0)):.2f}")
+        parts.append(f"{float(stats.get('round_trips_per_second', 0.0)):.1f} round trips/s")
+    if stats.get("independent_level"):  # exchanges from it are tempered restarts
+        parts.append(f"{int(stats['tempered_restarts'])} restarts")
     if stats.get("message"):
         parts.append(str(stats["message"]))
     return " | ".join(parts)

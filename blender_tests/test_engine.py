@@ -320,5 +320,17 @@ def test_status_line_shows_the_metropolis_rates_once_they_exist():
     assert pt == ("Path Tracing | Elapsed 00:12.0 | Remaining 00:36.0 | 10.0/40 samples | "
                   "1.50 M samples/s")
     mlt = status_line({"algorithm": "remlt", "elapsed": 3.0, "mutations_per_second": 2.5e5,
-                       "acceptance": [0.45, 0.61], "swap_acceptance": [0.3]}, 0.5)
+                       "acceptance": [0.45, 0.61], "swap_acceptance": [0.3], "barrier": 0.7,
+                       "round_trips_per_second": 12.5, "tempered_restarts": 41,
+                       "independent_level": True}, 0.5)
     assert "250.0 k mutations/s" in mlt and "Acceptance 45/61%" in mlt and "Swaps 30%" in mlt
+    assert "Barrier 0.70" in mlt and "12.5 round trips/s" in mlt and "41 restarts" in mlt
+    # A real REMLT render's statistics carry every key the line reads.
+    import sys
+    sys.path.append(str(Path(__file__).resolve().parents[1] / "native" / "tests"))
+    import mlt_scenes as S
+    from tempera.renderer import Renderer, RenderSettings
+    r = Renderer(S.lit_plane(size=8), RenderSettings(algorithm="remlt", spp=8, threads=1, seed=1))
+    r.run()
+    line = status_line(r.stats(), 1.0)
+    assert "Barrier" in line and "round trips/s" in line and "restarts" in line, line
