@@ -13,7 +13,7 @@ import tempfile
 import bpy
 import numpy as np
 
-from scenes.unbiased_cycles import make_cycles_unbiased
+from scenes.unbiased_cycles import float_exr_output, make_cycles_unbiased
 from tempera.image_io import read_exr
 
 
@@ -33,10 +33,7 @@ class EmissionProbe:
         scene.cycles.max_bounces = 0
         scene.cycles.filter_width = 0.01
         scene.cycles.seed = 0
-        scene.render.resolution_x = scene.render.resolution_y = resolution
-        scene.render.resolution_percentage = 100
-        scene.render.image_settings.file_format = 'OPEN_EXR'
-        scene.render.image_settings.color_depth = '32'
+        float_exr_output(scene, resolution, resolution)
         scene.view_settings.view_transform = 'Standard'
         scene.render.film_transparent = False
         scene.world = None

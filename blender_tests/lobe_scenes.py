@@ -19,7 +19,7 @@ for _p in (_ROOT, os.path.join(_ROOT, "native"), os.path.join(_ROOT, "scenes")):
 
 import bpy  # noqa: E402
 
-from unbiased_cycles import make_cycles_unbiased  # noqa: E402
+from unbiased_cycles import float_exr_output, make_cycles_unbiased  # noqa: E402
 
 RES = 48
 BOUNCES = 8
@@ -109,15 +109,11 @@ def build(sphere_shader, floor_shader=None, *, spp=64, world=0.6, sun=2.0, card=
     for attr in ('max_bounces', 'diffuse_bounces', 'glossy_bounces', 'transmission_bounces',
                  'transparent_max_bounces'):
         setattr(c, attr, BOUNCES)
-    c.blur_glossy = 0.0
     c.caustics_reflective = c.caustics_refractive = True
     c.light_sampling_threshold = 0.0
     sc.render.threads_mode = 'FIXED'
     sc.render.threads = 2
-    sc.render.resolution_x = sc.render.resolution_y = RES
-    sc.render.resolution_percentage = 100
-    sc.render.image_settings.file_format = 'OPEN_EXR'
-    sc.render.image_settings.color_depth = '32'
+    float_exr_output(sc, RES, RES)
     sc.view_settings.view_transform = 'Standard'
 
     w = bpy.data.worlds.new("World")

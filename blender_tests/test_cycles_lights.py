@@ -34,7 +34,7 @@ oiio = pytest.importorskip("OpenImageIO")
 
 import tempera  # noqa: E402
 from tempera import lights as tl  # noqa: E402
-from unbiased_cycles import make_cycles_unbiased  # noqa: E402
+from unbiased_cycles import float_exr_output, make_cycles_unbiased  # noqa: E402
 
 RES = 16            # pixels per side
 ORTHO = 8.0         # metres covered by the image
@@ -55,10 +55,7 @@ def _build_scene(seed):
     c.filter_width = 0.01           # the minimum: a pixel samples its centre
     sc.render.threads_mode = 'FIXED'
     sc.render.threads = 2
-    sc.render.resolution_x = sc.render.resolution_y = RES
-    sc.render.resolution_percentage = 100
-    sc.render.image_settings.file_format = 'OPEN_EXR'
-    sc.render.image_settings.color_depth = '32'
+    float_exr_output(sc, RES, RES)
     sc.world = None                 # black background
 
     half = 500.0

@@ -50,7 +50,6 @@ def configure_cycles(scene, reference_spp):
     scene.view_settings.view_transform = 'Standard'
 
     cycles = scene.cycles
-    cycles.blur_glossy = 0.0
     cycles.light_sampling_threshold = 0.0
     cycles.caustics_reflective = True
     cycles.caustics_refractive = True

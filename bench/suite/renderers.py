@@ -122,7 +122,6 @@ def prepare_cycles(scene, threads: int) -> None:
     scene.render.threads_mode = "FIXED"
     scene.render.threads = threads
     scene.cycles.use_animated_seed = False
-    scene.cycles.blur_glossy = 0.0
     image = scene.render.image_settings
     image.file_format = "OPEN_EXR"
     image.color_mode = "RGBA"
