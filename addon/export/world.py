@@ -11,6 +11,7 @@ from tempera import World
 from . import nodes
 from .images import image_texture
 from .shaders import BLACK, ShaderEvaluator
+from .world_bake import find_sky, sky_world
 
 
 def euler_xyz(rx, ry, rz) -> np.ndarray:
@@ -52,7 +53,11 @@ def mapping_affine(node, owner, log) -> np.ndarray:
 def texture_vector(env_node, owner, log) -> np.ndarray:
     """(3, 4) affine from the world direction to the Environment Texture's vector."""
     affine = np.eye(3, 4)
-    source = nodes.source_of(env_node.inputs['Vector'])
+    # By identifier: bpy 5.0's Sky Texture does not find its own 'Vector' input by name.
+    socket = next((s for s in env_node.inputs if s.identifier == 'Vector'), None)
+    if socket is None or not socket.enabled:
+        return affine
+    source = nodes.source_of(socket)
     if source is not None and source[0].type == 'MAPPING':
         affine = mapping_affine(source[0], owner, log)
         source = nodes.source_of(source[0].inputs['Vector'])
@@ -74,7 +79,7 @@ def environment_world(world, env_node, strength, owner, log) -> World:
     if env_node.image is None:
         log.add(f"{owner}: environment texture '{env_node.name}' has no image; rendered black")
         return World(name=world.name)
-    if not _is_identity(env_node.texture_mapping):
+    if not is_identity_mapping(env_node.texture_mapping):
         log.add(f"{owner}: environment texture '{env_node.name}': the node's own texture mapping "
                 f"is not supported; use a Mapping node (ignored)")
     return World(texture=image_texture(env_node.image, owner, log), strength=(strength,) * 3,
@@ -83,7 +88,7 @@ def environment_world(world, env_node, strength, owner, log) -> World:
                  to_texture=texture_vector(env_node, owner, log), name=world.name)
 
 
-def _is_identity(mapping) -> bool:
+def is_identity_mapping(mapping) -> bool:
     return (tuple(mapping.translation) == (0, 0, 0) and tuple(mapping.rotation) == (0, 0, 0)
             and tuple(mapping.scale) == (1, 1, 1))
 
@@ -99,7 +104,10 @@ def export_world(world, log) -> World:
     else:
         result = None
         source = nodes.source_of(output.inputs['Surface'])
-        if source is not None and source[0].type == 'BACKGROUND':
+        sky = find_sky(world.node_tree, output.inputs['Surface'])
+        if sky is not None:
+            result = sky_world(world, sky, owner, log)
+        elif source is not None and source[0].type == 'BACKGROUND':
             background = source[0]
             colour = nodes.source_of(background.inputs['Color'])
             if colour is not None and colour[0].type == 'TEX_ENVIRONMENT':

@@ -27,7 +27,10 @@ inline void direction_grid(const Vec3& d, float& s, float& t) {
 }  // namespace
 
 Environment::Environment(const World& world, const ImageTexture* texture)
-    : world_(world), texture_(texture) {
+    : world_(world), texture_(texture), sun_(world.sun) {
+    double sun_power = sun_.present() ? double(sun_.power()) : 0.0;
+    luminance_integral_ = sun_power;
+    sun_probability_ = sun_power > 0.0 ? 1.f : 0.f;
     if (!has_map()) return;
     int width = texture_->width(), height = texture_->height();
     // Cells: the map's pixels for an equirectangular map, twice as wide as high otherwise.
@@ -43,7 +46,7 @@ Environment::Environment(const World& world, const ImageTexture* texture)
     // left a 1.5% standard error of the image mean, this 0.4%.
     auto lum_at = [this](float s, float t) {
         float sin_theta;
-        return std::max(luminance(radiance(grid_direction(s, t, sin_theta))), 0.f);
+        return std::max(luminance(map_radiance(grid_direction(s, t, sin_theta))), 0.f);
     };
     std::vector<float> lower(nu + 1), upper(nu + 1);
     for (int c = 0; c <= nu; ++c) lower[c] = lum_at(float(c) / nu, 0.f);
@@ -53,17 +56,21 @@ Environment::Environment(const World& world, const ImageTexture* texture)
         for (int c = 0; c < nu; ++c) {
             float sin_theta;
             Vec3 d = grid_direction((float(c) + 0.5f) / nu, (float(r) + 0.5f) / nv, sin_theta);
-            float centre = std::max(luminance(radiance(d)), 0.f);
+            float centre = std::max(luminance(map_radiance(d)), 0.f);
             float mean = (centre + lower[c] + lower[c + 1] + upper[c] + upper[c + 1]) / 5.f;
             cells[size_t(r) * nu + c] = mean * sin_theta;
         }
         lower.swap(upper);
     }
+    // The sun disc stays out of the map's distribution (its cone samples it), as Cycles'
+    // sun guiding keeps it out of the background's importance map.
     distribution_ = Distribution2D(cells, nu, nv);
-    luminance_integral_ = distribution_.integral() * 2.0 * double(kPi) * double(kPi);
+    double map_power = distribution_.empty() ? 0.0 : distribution_.integral() * 2.0 * double(kPi) * double(kPi);
+    luminance_integral_ = map_power + sun_power;
+    sun_probability_ = luminance_integral_ > 0.0 ? float(sun_power / luminance_integral_) : 0.f;
 }
 
-Vec3 Environment::radiance(const Vec3& dir) const {
+Vec3 Environment::map_radiance(const Vec3& dir) const {
     if (!has_map()) return world_.color;
     const auto& m = world_.to_texture;
     Vec3 co(m[0] * dir.x + m[1] * dir.y + m[2] * dir.z + m[3],
@@ -88,18 +95,30 @@ Vec3 Environment::radiance(const Vec3& dir) const {
 }
 
 bool Environment::sample(float u1, float u2, Vec3& wi, Vec3& radiance_out, float& pdf) const {
-    float s, t, pdf_st;
-    if (!distribution_.sample(u1, u2, s, t, pdf_st)) return false;
-    float sin_theta;
-    wi = grid_direction(s, t, sin_theta);
-    if (!(sin_theta > 0.f)) return false;
-    pdf = pdf_st / (2.f * kPi * kPi * sin_theta);
+    if (u1 < sun_probability_) {
+        wi = sun_.sample(std::min(u1 / sun_probability_, kOneMinusEpsilon), u2);
+    } else {
+        float s, t, pdf_st;
+        u1 = std::min((u1 - sun_probability_) / (1.f - sun_probability_), kOneMinusEpsilon);
+        if (!distribution_.sample(u1, u2, s, t, pdf_st)) return false;
+        float sin_theta;
+        wi = grid_direction(s, t, sin_theta);
+        if (!(sin_theta > 0.f)) return false;
+    }
+    pdf = this->pdf(wi);
     radiance_out = radiance(wi);
     return pdf > 0.f && std::isfinite(pdf);
 }
 
 float Environment::pdf(const Vec3& dir) const {
     if (!sampled()) return 0.f;
+    float p = sun_probability_ > 0.f ? sun_probability_ * sun_.pdf(dir) : 0.f;
+    if (sun_probability_ < 1.f) p += (1.f - sun_probability_) * map_pdf(dir);
+    return p;
+}
+
+float Environment::map_pdf(const Vec3& dir) const {
+    if (distribution_.empty()) return 0.f;
     float s, t;
     direction_grid(dir, s, t);
     float sin_theta = std::sqrt(std::max(0.f, 1.f - dir.z * dir.z));

@@ -15,6 +15,7 @@
 #include "distribution_2d.h"
 #include "image_texture.h"
 #include "math.h"
+#include "sun_disc.h"
 
 namespace tempera {
 
@@ -34,6 +35,7 @@ struct World {
     // The texture vector: to_texture (3 rows of 4) applied to the direction as a point.
     std::array<float, 12> to_texture{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
     int visibility = kWorldVisibleAll;
+    SunDisc sun;                         // a Sky Texture's sun disc (half_angle 0: none)
 };
 
 class Environment {
@@ -45,21 +47,27 @@ class Environment {
     const World& world() const { return world_; }
     bool has_map() const { return texture_ != nullptr; }
     // Whether next-event estimation samples the world (a map with some radiance).
-    bool sampled() const { return has_map() && !distribution_.empty(); }
+    bool sampled() const { return (has_map() && !distribution_.empty()) || sun_.present(); }
     bool visible(int ray_flag) const { return (world_.visibility & ray_flag) != 0; }
 
-    Vec3 radiance(const Vec3& dir) const;
-    // A direction by the map's distribution; pdf per solid angle.
+    Vec3 radiance(const Vec3& dir) const { return map_radiance(dir) + sun_.radiance(dir); }
+    // A direction by the map's distribution, or the sun disc's cone (chosen by their
+    // power); pdf per solid angle, of the mixture.
     bool sample(float u1, float u2, Vec3& wi, Vec3& radiance_out, float& pdf) const;
     float pdf(const Vec3& dir) const;
     // The integral of luminance over the sphere of directions (W / m^2 / sr * sr).
     double luminance_integral() const { return luminance_integral_; }
 
   private:
+    Vec3 map_radiance(const Vec3& dir) const;
+    float map_pdf(const Vec3& dir) const;
+
     World world_;
     const ImageTexture* texture_ = nullptr;
     Distribution2D distribution_;  // over (s, t) in [0, 1)^2: phi = 2 pi (0.5 - s), theta = pi (1 - t)
     double luminance_integral_ = 0.0;
+    SunDiscLight sun_;
+    float sun_probability_ = 0.f;  // of sampling the disc rather than the map
 };
 
 }  // namespace tempera

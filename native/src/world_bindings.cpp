@@ -14,7 +14,7 @@ struct PyEnvironment {
     nb::object texture;  // kept alive: the environment borrows it
     Environment env;
     PyEnvironment(const World& world, nb::object t) : texture(t) {
-        env = Environment(world, &nb::cast<const ImageTexture&>(t));
+        env = Environment(world, t.is_none() ? nullptr : &nb::cast<const ImageTexture&>(t));
     }
 };
 
@@ -29,6 +29,17 @@ void bind_world(nb::module_& m) {
     m.attr("WORLD_VISIBLE_GLOSSY") = kWorldVisibleGlossy;
     m.attr("WORLD_VISIBLE_TRANSMISSION") = kWorldVisibleTransmission;
 
+    nb::class_<SunDisc> sun(m, "SunDisc", "A Sky Texture's sun disc (sun_disc.h).");
+    sun.def(nb::init<>())
+        .def_rw("half_angle", &SunDisc::half_angle)
+        .def_rw("elevation", &SunDisc::elevation)
+        .def_rw("above_horizon_only", &SunDisc::above_horizon_only)
+        .def_rw("to_texture", &SunDisc::to_texture);
+    vec3_property<SunDisc, &SunDisc::direction>(sun, "direction");
+    vec3_property<SunDisc, &SunDisc::world_direction>(sun, "world_direction");
+    vec3_property<SunDisc, &SunDisc::bottom>(sun, "bottom");
+    vec3_property<SunDisc, &SunDisc::top>(sun, "top");
+
     nb::class_<World> c(m, "World", "The world record the core renders with (environment.h).");
     c.def(nb::init<>());
     vec3_property<World, &World::color>(c, "color");
@@ -36,7 +47,8 @@ void bind_world(nb::module_& m) {
     c.def_rw("projection", &World::projection)
         .def_rw("interpolation", &World::interpolation)
         .def_rw("to_texture", &World::to_texture)
-        .def_rw("visibility", &World::visibility);
+        .def_rw("visibility", &World::visibility)
+        .def_rw("sun", &World::sun);
 
     nb::class_<PyEnvironment>(m, "EnvironmentMap", "An environment map alone, for tests.")
         .def(nb::init<const World&, nb::object>(), nb::arg("world"), nb::arg("texture"))

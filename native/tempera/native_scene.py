@@ -78,6 +78,8 @@ def world_record(world) -> "_core.World":
     except KeyError as error:
         raise SceneError(f"world '{world.name}': unknown setting {error}") from None
     rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
+    if world.sun is not None:
+        rec.sun = world.sun
     rec.visibility = ((_core.WORLD_VISIBLE_CAMERA if world.visible_camera else 0)
                       | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
                       | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)

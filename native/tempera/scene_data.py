@@ -123,6 +123,7 @@ class World:
     projection: str = "EQUIRECTANGULAR"   # | 'MIRRORBALL'
     interpolation: str = "Linear"         # Blender's: 'Linear' | 'Closest' | 'Cubic' | 'Smart'
     to_texture: np.ndarray = field(default_factory=lambda: np.eye(3, 4))  # (3, 4) affine
+    sun: object = None                    # a Sky Texture's sun disc: a tempera._core.SunDisc
     # Cycles' ray visibility of the world.
     visible_camera: bool = True
     visible_diffuse: bool = True
