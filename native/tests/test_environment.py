@@ -148,3 +148,93 @@ def test_metropolis_under_an_environment_map(sun_world, algorithm):
     se = means.std(axis=0, ddof=1) / 2
     print(algorithm, means.mean(axis=0), expected, se)
     assert np.all(np.abs(means.mean(axis=0) - expected) < K_SIGMA * se + quad_error + 0.002 * expected)
+
+
+def sun_disc_world(elevation=0.6, half_angle=0.01, single=False):
+    """A dim constant sky and Cycles' sun disc model, turned by a Mapping-like rotation
+    (the disc is evaluated in the texture space, sampled around its world direction)."""
+    c, s = math.cos(0.4), math.sin(0.4)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])          # texture = rot @ world
+    sun_tex = np.array([0.0, math.cos(elevation), math.sin(elevation)])
+    disc = _core.SunDisc()
+    disc.half_angle, disc.elevation, disc.above_horizon_only = half_angle, elevation, single
+    disc.direction, disc.world_direction = sun_tex, rot.T @ sun_tex
+    disc.bottom, disc.top = (3000.0, 2000.0, 1000.0), (5000.0, 4000.0, 3000.0)
+    disc.to_texture = np.hstack([rot, np.zeros((3, 1))]).reshape(12)
+    img = np.full((8, 16, 4), 0.1, np.float32)
+    return World(texture=_core.ImageTexture(img), sun=disc), rot.T @ sun_tex
+
+
+def around(axis, angle, phi):
+    frame_u = np.cross(axis, (1.0, 0, 0) if abs(axis[0]) < 0.9 else (0, 1.0, 0))
+    frame_u /= np.linalg.norm(frame_u)
+    frame_v = np.cross(axis, frame_u)
+    return math.cos(angle) * axis + math.sin(angle) * (math.cos(phi) * frame_u + math.sin(phi) * frame_v)
+
+
+def test_sun_disc_follows_cycles_model_and_its_sampling_is_consistent():
+    world, sun = sun_disc_world()
+    env = _core.EnvironmentMap(world_record(world), world.texture)
+    h = 0.01
+    # The centre is halfway between bottom and top; the rim is limb-darkened to 0.4.
+    assert np.array(env.radiance(tuple(sun))) - 0.1 == pytest.approx((4000, 3000, 2000), rel=1e-3)
+    c, s = math.cos(0.4), math.sin(0.4)
+    for r, phi in ((0.99, 0.3), (0.5, 2.0), (0.9, 4.0)):
+        d = around(sun, r * h, phi)
+        co = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ d
+        y = (math.asin(co[2]) - 0.6) / (2 * h) + 0.5
+        colour = np.array((3000.0, 2000.0, 1000.0)) * (1 - y) + np.array((5000.0, 4000.0, 3000.0)) * y
+        limb = 1 - 0.6 * (1 - math.sqrt(1 - r * r))
+        assert np.array(env.radiance(tuple(d))) - 0.1 == pytest.approx(colour * limb, rel=2e-3)
+    assert env.radiance(tuple(around(sun, 1.001 * h, 0.3))) == pytest.approx((0.1, 0.1, 0.1))
+    # Samples carry their own pdf; the disc's cone gets its share of them by power, and the
+    # luminance over the sphere estimated from samples equals the integral the core reports.
+    rng = np.random.default_rng(4)
+    estimates, in_disc = [], 0
+    for u1, u2 in rng.random((4000, 2)):
+        wi, le, pdf = env.sample(u1, u2)
+        assert env.pdf(wi) == pytest.approx(pdf, rel=1e-3)
+        estimates.append((0.2126 * le[0] + 0.7152 * le[1] + 0.0722 * le[2]) / pdf)
+        in_disc += 2 * math.atan2(np.linalg.norm(np.array(wi) - sun), np.linalg.norm(np.array(wi) + sun)) < h
+    estimates = np.array(estimates)
+    se = estimates.std() / math.sqrt(len(estimates))
+    assert abs(estimates.mean() - env.luminance_integral) < K_SIGMA * se
+    assert se < 0.01 * env.luminance_integral            # sampled close to proportionally
+    # The cone's share: the disc's power (mean limb darkening 0.8) over the whole sky's.
+    disc_power = 0.8 * (0.2126 * 4000 + 0.7152 * 3000 + 0.0722 * 2000) * 2 * math.pi * (1 - math.cos(h))
+    share = disc_power / (disc_power + 0.1 * 4 * math.pi)
+    assert abs(in_disc / 4000 - share) < K_SIGMA * math.sqrt(share * (1 - share) / 4000)
+    # Negative control: without its cone the same disc is a needle for the map's cells.
+    assert env.pdf(tuple(sun)) > 1e3
+
+
+def disc_irradiance(env, sun, h, n=400):
+    """The floor's irradiance from the disc by the midpoint rule in polar coordinates about
+    the sun, plus the constant sky's pi x 0.1."""
+    total = np.zeros(3)
+    for i in range(n):
+        a = (i + 0.5) / n * h
+        for j in range(64):
+            d = around(sun, a, 2 * math.pi * (j + 0.5) / 64)
+            total += (np.array(env.radiance(tuple(d))) - 0.1) * d[2] * math.sin(a) * (h / n) * (2 * math.pi / 64)
+    return total + math.pi * 0.1
+
+
+@pytest.mark.parametrize("algorithm", ["pt", "remlt"])
+def test_floor_under_a_sun_disc(algorithm):
+    """A 0.57-degree disc dominating the sky lights a floor as the quadrature says, with the
+    path tracer and with Metropolis (whose noise comes from four seeds)."""
+    world, sun = sun_disc_world()
+    env = _core.EnvironmentMap(world_record(world), world.texture)
+    expected = 0.5 / math.pi * disc_irradiance(env, sun, 0.01)
+    if algorithm == "pt":
+        snap = Renderer(floor_scene(world), RenderSettings(spp=64, seed=2)).run()
+        img, var = snap.image[..., :3].reshape(-1, 3), snap.variance.reshape(-1, 3)
+        mean, se = img.mean(axis=0), np.sqrt(var.sum(axis=0)) / len(img)
+    else:
+        means = np.array([Renderer(floor_scene(world), RenderSettings(algorithm=algorithm, spp=32, seed=s))
+                          .run().image[..., :3].reshape(-1, 3).mean(axis=0) for s in range(4)])
+        mean, se = means.mean(axis=0), means.std(axis=0, ddof=1) / 2
+    print(algorithm, mean, expected, se)
+    assert np.all(se < 0.01 * expected)
+    assert np.all(np.abs(mean - expected) < K_SIGMA * se + 0.002 * expected)
