@@ -773,7 +773,10 @@ def test_world_environment_texture_and_mapping(scene, export):
     assert not w.visible_camera and w.visible_diffuse
 
 
-def test_world_sky_texture_and_mixed_visibility_warn(scene, export):
+def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export):
+    """The Sky Texture is baked from Cycles (blender_tests/test_sky_cycles.py compares the
+    renders); each ray type's visibility is honoured without a warning. A Light Path node in
+    a baked world warns: the bake sees it as camera rays do."""
     add_camera()
     scene.world = world = bpy.data.worlds.new("Sky")
     tree = world.node_tree
@@ -781,9 +784,17 @@ def test_world_sky_texture_and_mixed_visibility_warn(scene, export):
     tree.links.new(sky.outputs['Color'], tree.nodes["Background"].inputs['Color'])
     world.cycles_visibility.glossy = False
     sd = export()
-    assert any("'Sky Texture'" in w and "not supported" in w for w in sd.warnings)
-    assert any("differs between diffuse, glossy and transmission" in w for w in sd.warnings)
-    assert sd.world.visible_glossy
+    assert sd.warnings == []
+    assert sd.world.texture is not None and sd.world.texture.width == 2048
+    assert sd.world.sun is not None and sd.world.sun.half_angle == pytest.approx(sky.sun_size / 2)
+    assert not sd.world.visible_glossy and sd.world.visible_diffuse and sd.world.visible_transmission
+    path = tree.nodes.new('ShaderNodeLightPath')
+    mix = tree.nodes.new('ShaderNodeMixRGB')
+    tree.links.new(path.outputs['Is Camera Ray'], mix.inputs['Fac'])
+    tree.links.new(sky.outputs['Color'], mix.inputs['Color1'])
+    tree.links.new(mix.outputs['Color'], tree.nodes["Background"].inputs['Color'])
+    sd = export()
+    assert any("'Light Path'" in w and "camera rays" in w for w in sd.warnings)
 
 
 def test_no_world_is_black_and_max_bounces(scene, export):

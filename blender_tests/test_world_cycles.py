@@ -61,3 +61,45 @@ def test_environment_world_matches_cycles(projection, camera_sees_world):
     assert data.warnings == [] and data.world.texture is not None
     assert np.isfinite(snap.image).all()
     assert_matches(f"{projection.lower()} world, camera {camera_sees_world}", snap, ref, ref_var)
+
+
+def glossy_and_glass(scene):
+    """The block turns glossy metal and the ball a glass sphere, so that every ray type
+    (diffuse from the floor, glossy, transmission) meets the world."""
+    block = bpy.data.objects["Block"].active_material
+    tree = block.node_tree
+    tree.nodes.clear()
+    out = tree.nodes.new('ShaderNodeOutputMaterial')
+    glossy = tree.nodes.new('ShaderNodeBsdfGlossy')
+    glossy.inputs['Roughness'].default_value = 0.4
+    tree.links.new(glossy.outputs[0], out.inputs['Surface'])
+    ball = bpy.data.objects["Ball"]
+    ball.scale = (6, 6, 6)
+    ball.location = (0.9, 0.2, 0.36)
+    glass = bpy.data.materials.new("Glass")
+    tree = glass.node_tree
+    tree.nodes.clear()
+    out = tree.nodes.new('ShaderNodeOutputMaterial')
+    node = tree.nodes.new('ShaderNodeBsdfGlass')
+    node.inputs['Roughness'].default_value = 0.3   # rough: lit by next-event estimation too
+    tree.links.new(node.outputs[0], out.inputs['Surface'])
+    ball.data.materials.clear()
+    ball.data.materials.append(glass)
+
+
+@pytest.mark.parametrize("hidden", ["diffuse", "glossy", "transmission"])
+def test_world_ray_visibility_matches_cycles(hidden):
+    """One ray type at a time does not see the world (neither its bounces nor next-event
+    estimation from its lobes), as in Cycles."""
+    scene, _ = build_scene(64, 48)
+    glossy_and_glass(scene)
+    if hidden == "diffuse":
+        # Then only caustics light the floor: the glass ball's would need 50x the samples.
+        bpy.data.objects.remove(bpy.data.objects["Ball"])
+    world = environment_world(scene)
+    setattr(world.cycles_visibility, hidden, False)
+    spp = 4 * SPP if hidden == "diffuse" else SPP
+    ref, ref_var = cycles_reference(scene, spp)
+    snap, data = tempera_render(scene, spp)
+    assert data.warnings == []
+    assert_matches(f"world hidden from {hidden} rays", snap, ref, ref_var)

@@ -122,15 +122,13 @@ def export_world(world, log) -> World:
             result = World(color=tuple(float(c) for c in emission), name=world.name)
         if nodes.source_of(output.inputs['Volume']) is not None:
             log.add(f"{owner}: volume shaders are not supported; ignored")
+    # Each ray type as Cycles labels it (environment.h, Bsdf::ray_flags); Volume Scatter
+    # needs no flag: Tempera traces no volume rays.
     visibility = world.cycles_visibility
     result.visible_camera = visibility.camera
-    bounces = (visibility.diffuse, visibility.glossy, visibility.transmission)
-    if len(set(bounces)) > 1:
-        # The core tests one flag for every bounce type (environment.h).
-        log.add(f"{owner}: ray visibility that differs between diffuse, glossy and transmission "
-                f"rays is not supported; the world is visible to all bounces")
-        bounces = (True,) * 3
-    result.visible_diffuse, result.visible_glossy, result.visible_transmission = bounces
+    result.visible_diffuse = visibility.diffuse
+    result.visible_glossy = visibility.glossy
+    result.visible_transmission = visibility.transmission
     if not visibility.shadow:
         log.add(f"{owner}: ray visibility 'Shadow' off is not supported; ignored")
     return result

@@ -20,6 +20,7 @@ non-linearly is warned about.
 """
 from __future__ import annotations
 
+import atexit
 import hashlib
 import math
 import os
@@ -37,6 +38,7 @@ _JOB = os.path.join(os.path.dirname(os.path.abspath(__file__)), "world_bake_job.
 _SCATTERING = ('SINGLE_SCATTERING', 'MULTIPLE_SCATTERING')
 _cache: dict = {}        # settings signature -> (texture, SunDisc or None, warnings)
 _CACHE_SIZE = 4
+atexit.register(_cache.clear)   # before the core's module goes: no textures outlive it
 
 
 def find_sky(tree, socket):

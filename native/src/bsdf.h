@@ -17,6 +17,10 @@ struct BsdfSample {
     Vec3 weight;   // f * |cos| / pdf
     float pdf = 0; // solid-angle pdf (the discrete probability for a delta lobe)
     bool delta = false;
+    // The ray's type for the world's ray visibility (kWorldVisible* bits, Cycles' labels:
+    // diffuse, glossy reflection, transmission; translucent is diffuse and transmission);
+    // 0 for a transparent pass-through, which keeps the type of the ray that arrived.
+    int ray_flags = 0;
 };
 
 class Bsdf {
@@ -31,7 +35,11 @@ class Bsdf {
 
     bool has_smooth_lobe() const { return smooth_; }
     // f (without the cosine) and the mixture pdf for a direction wi; smooth lobes only.
-    Vec3 eval(const Vec3& wi, float& pdf) const;
+    // visible (kWorldVisible* bits): f sums only the components whose closure type that
+    // light is visible to (Cycles' per-closure light exclusion, by type and not by
+    // direction: translucent is diffuse, glass is never excluded); the pdf is always the
+    // mixture's.
+    Vec3 eval(const Vec3& wi, float& pdf, int visible = kWorldVisibleAll) const;
     bool sample(float u_lobe, float u1, float u2, BsdfSample& out) const;
     // The shading cosine |wi . ns| that multiplies f.
     float cos_shading(const Vec3& wi) const { return std::fabs(dot(wi, frame_.n)); }
@@ -59,6 +67,8 @@ class Bsdf {
     void add_lobe(const Lobe& lobe, Vec3& layer, bool front);
     Component& add(Model model, const Vec3& weight);
     Vec3 eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const;
+    static int ray_flags(Model model, bool reflect);
+    static int closure_flag(Model model);
 
     Frame frame_;
     Vec3 ng_;

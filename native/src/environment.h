@@ -24,7 +24,6 @@ enum class EnvironmentProjection : int { Equirectangular = 0, MirrorBall = 1 };
 // Cycles' world ray visibility: which rays see the world, and which bounces sample it.
 constexpr int kWorldVisibleCamera = 1, kWorldVisibleDiffuse = 2, kWorldVisibleGlossy = 4,
               kWorldVisibleTransmission = 8, kWorldVisibleAll = 15;
-// Bounces test these together: the exporter warns when the three flags differ.
 constexpr int kWorldVisibleBounce = kWorldVisibleDiffuse | kWorldVisibleGlossy | kWorldVisibleTransmission;
 
 struct World {
@@ -48,7 +47,11 @@ class Environment {
     bool has_map() const { return texture_ != nullptr; }
     // Whether next-event estimation samples the world (a map with some radiance).
     bool sampled() const { return (has_map() && !distribution_.empty()) || sun_.present(); }
-    bool visible(int ray_flag) const { return (world_.visibility & ray_flag) != 0; }
+    // Whether any of these ray types sees the world.
+    bool visible(int ray_flags) const { return (world_.visibility & ray_flags) != 0; }
+    // Whether a ray of these types sees it: every type must (a translucent bounce is a
+    // diffuse and a transmission ray, and Cycles hides the world from it when either is off).
+    bool seen_by(int ray_flags) const { return (world_.visibility & ray_flags) == ray_flags; }
 
     Vec3 radiance(const Vec3& dir) const { return map_radiance(dir) + sun_.radiance(dir); }
     // A direction by the map's distribution, or the sun disc's cone (chosen by their

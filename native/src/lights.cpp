@@ -226,6 +226,7 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         out.dist = kInfinity;
         out.delta = false;
         out.on_triangle = false;
+        out.environment = true;
     } else if (index < num_lamps) {
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
     } else {

@@ -15,6 +15,7 @@ struct LightSample {
     bool delta;       // a point lamp or an angle-0 sun: no MIS with BSDF sampling
     bool on_triangle; // the light point lies on an emissive triangle (in embree)
     Vec3 light_normal;// emissive triangle only: its geometric normal
+    bool environment = false;  // the world (its ray visibility selects the lobes it lights)
 };
 
 // Picks a light by power and samples a point on it as seen from p.

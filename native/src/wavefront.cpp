@@ -97,7 +97,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                                                          tri < 0, ps.bsdf_pdf);
     if (tri < 0) {
         const Environment& env = scene_.environment;
-        if (env.visible(ps.ray_flag)) {
+        if (env.seen_by(ps.ray_flag)) {
             float w = 1.f;
             if (ps.bsdf_pdf > 0.f && scene_.environment_is_light)
                 w = power_heuristic(ps.bsdf_pdf, environment_light_pdf(scene_, d));
@@ -138,7 +138,9 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     LightSample ls;
     if (bsdf.has_smooth_lobe() && sample_light(scene_, hit.p, u_sel, u_l1, u_l2, ls)) {
         float bsdf_pdf;
-        Vec3 f = bsdf.eval(ls.wi, bsdf_pdf);
+        // The world lights only the lobes whose ray type sees it (Cycles' light exclusion).
+        Vec3 f = bsdf.eval(ls.wi, bsdf_pdf,
+                           ls.environment ? scene_.environment.world().visibility : kWorldVisibleAll);
         if (!is_black(f)) {
             float w = ls.delta ? 1.f : power_heuristic(ls.pdf, bsdf_pdf);
             Vec3 value = ps.beta * f * ls.radiance * (bsdf.cos_shading(ls.wi) * w / ls.pdf);
@@ -186,7 +188,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
     ps.depth += 1;
-    ps.ray_flag = kWorldVisibleBounce;
+    if (bs.ray_flags != 0) ps.ray_flag = bs.ray_flags;  // a pass-through keeps the ray's type
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
     push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);
 }

@@ -76,7 +76,7 @@ class Wavefront {
         int depth = 0;        // scattering events so far
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
-        int ray_flag = 0;     // which world visibility flag the current ray tests
+        int ray_flag = 0;     // the current ray's type (kWorldVisible* bits) for the world
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
