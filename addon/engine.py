@@ -101,7 +101,7 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
         self.update_stats("", "Tempera: exporting")
         try:
             settings = render_settings(scene.tempera, frame=scene.frame_current)
-            data = export_scene(depsgraph, test_break=self._test_break)
+            data = export_scene(depsgraph, test_break=self._test_break, frame_set=self.frame_set)
         except ExportCancelled:
             timings.cancelled = True
             self.report({'WARNING'}, "Tempera: stopped during the export, before any sample: "

@@ -24,7 +24,7 @@ class ExportProbe(bpy.types.RenderEngine):
     def render(self, depsgraph):
         # Blender only logs exceptions raised in render(), so carry them out by hand.
         try:
-            ExportProbe.outcome = export_scene(depsgraph, **ExportProbe.kwargs)
+            ExportProbe.outcome = export_scene(depsgraph, frame_set=self.frame_set, **ExportProbe.kwargs)
         except Exception as error:  # noqa: BLE001
             ExportProbe.outcome = error
 

@@ -18,7 +18,10 @@ def add_light():
 
 
 CASES = {
-    "motion blur": (lambda s: setattr(s.render, "use_motion_blur", True), "Motion Blur"),
+    # Motion blur itself is honoured (blender_tests/test_motion_blur_cycles.py); its rolling
+    # shutter is not.
+    "rolling shutter": (lambda s: (setattr(s.render, "use_motion_blur", True),
+                                   setattr(s.cycles, "rolling_shutter_type", 'TOP')), "rolling shutter"),
     "film transparent": (lambda s: setattr(s.render, "film_transparent", True), "Transparent"),
     "film exposure": (lambda s: setattr(s.cycles, "film_exposure", 2.0), "Film > Exposure"),
     "diffuse bounces": (lambda s: setattr(s.cycles, "diffuse_bounces", 1), "Diffuse 1"),

@@ -16,6 +16,7 @@ from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
+from .motion import collect_motion
 from .render_settings import warn_unsupported_settings
 from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
@@ -32,10 +33,14 @@ class ExportCancelled(Exception):
     """test_break() asked to stop during the export."""
 
 
-def export_scene(depsgraph, *, test_break=None) -> SceneData:
+def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
+    """frame_set: the RenderEngine's, which motion blur needs to evaluate other subframes."""
     scene = depsgraph.scene
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
+    motion = collect_motion(depsgraph, frame_set, log)
+    if motion is not None:
+        camera.shutter, camera.motion = motion.shutter, motion.camera_steps
     materials = MaterialTable()
     geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
     lights = []
@@ -79,6 +84,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
         objects=arrays['objects'],
+        object_motion=[] if motion is None else motion.objects,
         materials=translated,
         camera=camera,
         lights=lights,

@@ -21,7 +21,8 @@ class _ExportOnlyEngine(bpy.types.RenderEngine):
     def render(self, depsgraph):
         # Blender only logs exceptions raised in render(): carry them out by hand.
         try:
-            _ExportOnlyEngine.outcome = export_scene(depsgraph, **_ExportOnlyEngine.kwargs)
+            _ExportOnlyEngine.outcome = export_scene(depsgraph, frame_set=self.frame_set,
+                                                     **_ExportOnlyEngine.kwargs)
         except Exception as error:  # noqa: BLE001
             _ExportOnlyEngine.outcome = error
 

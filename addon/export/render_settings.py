@@ -14,8 +14,7 @@ def warn_unsupported_settings(scene, view_layer, objects, log) -> None:
     """Warn for every render setting of `scene` and `view_layer`, and every lamp flag of
     `objects` (evaluated objects), that Tempera would otherwise ignore in silence."""
     render = scene.render
-    if render.use_motion_blur:
-        log.add("Motion Blur is not supported; rendered at the current frame without blur")
+    # Motion blur is read by addon/export/motion.py (which warns about what it leaves out).
     if render.film_transparent:
         log.add("Film > Transparent is not supported; the background is rendered, alpha is 1")
     if view_layer is not None:

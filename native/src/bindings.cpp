@@ -214,6 +214,18 @@ NB_MODULE(_core, m) {
                      nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_directions", [](PyPathTracer& t) { return rows3(t.wf().shadow_directions(), t.wf().capacity()); },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("ray_times",
+                     [](PyPathTracer& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().ray_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_times",
+                     [](PyPathTracer& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().shadow_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_tfar",
                      [](PyPathTracer& t) {
                          size_t shape[1] = {size_t(t.wf().capacity())};

@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "shutter_motion.h"
+
 namespace tempera {
 
 namespace {
@@ -99,7 +101,8 @@ Vec3 Camera::panorama_direction(float u, float v) const {
     }
 }
 
-bool Camera::generate(float fx, float fy, float lens_u, float lens_v, CameraRay& ray) const {
+bool Camera::generate(float fx, float fy, float lens_u, float lens_v, CameraRay& ray,
+                      float time) const {
     float ax = 0.f, ay = 0.f;
     if (has_lens()) sample_aperture(lens_u, lens_v, ax, ay);
     Vec3 origin(0.f), dir;
@@ -149,8 +152,15 @@ bool Camera::generate(float fx, float fy, float lens_u, float lens_v, CameraRay&
         }
         origin = origin + dir * near;
     }
-    ray.origin = position + to_world(origin);
-    ray.direction = normalize(to_world(dir));
+    if (motion.size() >= size_t(2 * kRigidStep)) {
+        Vec3 p, r, u, b;
+        rigid_frame_at(motion, time, p, r, u, b);
+        ray.origin = p + r * origin.x + u * origin.y + b * origin.z;
+        ray.direction = normalize(r * dir.x + u * dir.y + b * dir.z);
+    } else {
+        ray.origin = position + to_world(origin);
+        ray.direction = normalize(to_world(dir));
+    }
     ray.t_max = clip_length;
     return std::isfinite(ray.direction.x) && std::isfinite(ray.origin.x);
 }
@@ -169,6 +179,12 @@ void Camera::validate() const {
     if (!(clip_start >= 0.f && clip_end > clip_start)) fail("clip_end must lie beyond clip_start >= 0");
     if (!(aperture_radius >= 0.f && std::isfinite(aperture_radius))) fail("the aperture is not finite");
     if (has_lens() && !(focus_distance > 0.f && aperture_ratio > 0.f)) fail("focus distance and aperture ratio must be positive");
+    if (motion.size() % kRigidStep != 0 || motion.size() == size_t(kRigidStep))
+        fail("camera motion needs two or more steps of 7 floats");
+    for (float v : motion)
+        if (!std::isfinite(v)) fail("the camera's motion is not finite");
+    for (float t : shutter)
+        if (!(t >= 0.f && t <= 1.f)) fail("shutter times must lie in [0, 1]");
     if (projection == Projection::FisheyeEquisolid && !(fisheye_lens > 0.f && sensor_width > 0.f && sensor_height > 0.f))
         fail("the fisheye lens and sensor must be positive");
 }

@@ -6,6 +6,7 @@
 // looks along local -Z with +Y up; position/right/up/back are its world-space frame.
 #pragma once
 #include <limits>
+#include <vector>
 
 #include "math.h"
 
@@ -46,12 +47,21 @@ struct Camera {
     float latitude_min = -0.5f * kPi, latitude_max = 0.5f * kPi;
     float fisheye_fov = kPi, fisheye_lens = 10.5f, sensor_width = 36.f, sensor_height = 24.f;
 
+    // Motion blur (shutter_motion.h): the shutter's inverse CDF over normalised time
+    // (empty: no motion blur, every ray at time 0.5), and the camera's rigid motion steps
+    // over the shutter (kRigidStep floats each; empty: the frame above at every time).
+    std::vector<float> shutter;
+    std::vector<float> motion;
+
     bool has_lens() const { return aperture_radius > 0.f; }
+    bool has_motion_blur() const { return !shutter.empty(); }
 
     // The ray through film position (fx, fy) (pixels, x right, y down) and lens sample
-    // (lens_u, lens_v) in [0, 1)^2. False where the projection has no ray (outside a
-    // fisheye's circle): such a sample sees black, as in Cycles.
-    bool generate(float fx, float fy, float lens_u, float lens_v, CameraRay& ray) const;
+    // (lens_u, lens_v) in [0, 1)^2, at normalised shutter time `time`. False where the
+    // projection has no ray (outside a fisheye's circle): such a sample sees black, as in
+    // Cycles.
+    bool generate(float fx, float fy, float lens_u, float lens_v, CameraRay& ray,
+                  float time = 0.5f) const;
 
     // Throws std::invalid_argument naming the field at fault.
     void validate() const;

@@ -1,5 +1,7 @@
 #include "camera_bindings.h"
 
+#include <nanobind/stl/vector.h>
+
 #include "camera.h"
 #include "record_bindings.h"
 
@@ -44,14 +46,16 @@ void bind_camera(nb::module_& m) {
         .def_rw("fisheye_lens", &Camera::fisheye_lens)
         .def_rw("sensor_width", &Camera::sensor_width)
         .def_rw("sensor_height", &Camera::sensor_height)
+        .def_rw("shutter", &Camera::shutter)
+        .def_rw("motion", &Camera::motion)
         .def("validate", &Camera::validate)
         .def("generate",
-             [](const Camera& cam, float fx, float fy, float lu, float lv) -> nb::object {
+             [](const Camera& cam, float fx, float fy, float lu, float lv, float time) -> nb::object {
                  CameraRay ray;
-                 if (!cam.generate(fx, fy, lu, lv, ray)) return nb::none();
+                 if (!cam.generate(fx, fy, lu, lv, ray, time)) return nb::none();
                  return nb::make_tuple(to_array(ray.origin), to_array(ray.direction), ray.t_max);
              },
-             nb::arg("film_x"), nb::arg("film_y"), nb::arg("lens_u") = 0.5f, nb::arg("lens_v") = 0.5f,
+             nb::arg("film_x"), nb::arg("film_y"), nb::arg("lens_u") = 0.5f, nb::arg("lens_v") = 0.5f, nb::arg("time") = 0.5f,
              "(origin, direction, t_max) of the ray through a film position, or None.");
 }
 

@@ -211,6 +211,18 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                      nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_directions", [](PyMlt& t) { return rows3(t.wf().shadow_directions(), t.wf().capacity()); },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("ray_times",
+                     [](PyMlt& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().ray_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_times",
+                     [](PyMlt& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().shadow_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_tfar",
                      [](PyMlt& t) {
                          size_t shape[1] = {size_t(t.wf().capacity())};

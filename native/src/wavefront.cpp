@@ -5,6 +5,7 @@
 #include "bsdf.h"
 #include "lights.h"
 #include "offset_ray.h"
+#include "shutter_motion.h"
 
 namespace tempera {
 
@@ -14,8 +15,9 @@ constexpr int kRouletteDepth = 3;  // scatterings before Russian roulette may en
 
 Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
     : scene_(scene), capacity_(capacity), source_(source), paths_(capacity),
-      ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_slot_(capacity),
-      shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)), shadow_t_(capacity),
+      ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_time_(capacity, 0.5f),
+      ray_slot_(capacity), shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)),
+      shadow_t_(capacity), shadow_time_(capacity, 0.5f),
       shadow_slot_(capacity), shadow_value_(capacity) {
     finished_.reserve(capacity);
     size_t registers = 0;
@@ -29,6 +31,7 @@ void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
     float* pd = &ray_d_[3 * size_t(num_rays_)];
     po[0] = o.x; po[1] = o.y; po[2] = o.z;
     pd[0] = d.x; pd[1] = d.y; pd[2] = d.z;
+    ray_time_[num_rays_] = paths_[slot].time;
     ray_slot_[num_rays_++] = slot;
 }
 
@@ -46,8 +49,9 @@ bool Wavefront::begin_path(int slot) {
         lens_u = source_.sample(slot, kDimLensU);
         lens_v = source_.sample(slot, kDimLensV);
     }
+    ps.time = cam.has_motion_blur() ? shutter_time(cam.shutter, source_.sample(slot, kDimTime)) : 0.5f;
     CameraRay ray;
-    if (!cam.generate(ps.camera.film_x, ps.camera.film_y, lens_u, lens_v, ray)) {
+    if (!cam.generate(ps.camera.film_x, ps.camera.film_y, lens_u, lens_v, ray, ps.time)) {
         // No ray here (outside a fisheye's circle): the sample is black. It still goes
         // through the wavefront, with zero throughput, so that it is counted like any other.
         ps.beta = Vec3(0.f);
@@ -166,6 +170,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                     so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
                     sd[0] = dir.x; sd[1] = dir.y; sd[2] = dir.z;
                     shadow_t_[j] = tfar;
+                    shadow_time_[j] = ps.time;
                     shadow_slot_[j] = slot;
                     shadow_value_[j] = value;
                 }

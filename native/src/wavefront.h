@@ -24,7 +24,8 @@ namespace tempera {
 enum SampleDim : int {
     kDimPixelX = 0, kDimPixelY = 1, kDimFilterX = 2, kDimFilterY = 3,
     kDimLensU = 4, kDimLensV = 5,  // read only by a camera with an aperture
-    kDimsCamera = 6,
+    kDimTime = 6,                  // the shutter time, read only with motion blur
+    kDimsCamera = 7,
     // Per bounce, from kDimsCamera + bounce * kDimsPerBounce:
     kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
     kDimBsdfV = 5, kDimRoulette = 6,
@@ -67,6 +68,9 @@ class Wavefront {
     float* shadow_origins() { return shadow_o_.data(); }
     float* shadow_directions() { return shadow_d_.data(); }
     float* shadow_tfar() { return shadow_t_.data(); }
+    // Per ray its path's shutter time (motion blur: the tracer picks the geometry by it).
+    float* ray_times() { return ray_time_.data(); }
+    float* shadow_times() { return shadow_time_.data(); }
     const WavefrontStats& stats() const { return stats_; }
 
   private:
@@ -77,6 +81,7 @@ class Wavefront {
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
         int ray_flag = 0;     // the current ray's type (kWorldVisible* bits) for the world
+        float time = 0.5f;    // normalised shutter time (motion blur)
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
@@ -89,10 +94,10 @@ class Wavefront {
     int capacity_;
     PathSource& source_;
     std::vector<PathState> paths_;
-    std::vector<float> ray_o_, ray_d_;
+    std::vector<float> ray_o_, ray_d_, ray_time_;
     std::vector<int32_t> ray_slot_;
     int num_rays_ = 0;
-    std::vector<float> shadow_o_, shadow_d_, shadow_t_;
+    std::vector<float> shadow_o_, shadow_d_, shadow_t_, shadow_time_;
     std::vector<int32_t> shadow_slot_;
     std::vector<Vec3> shadow_value_;
     int num_shadow_ = 0;

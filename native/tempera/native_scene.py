@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 
-from . import _core
+from . import _core, motion_slices
 from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 from .shading import Program
@@ -103,6 +103,7 @@ class NativeScene:
         import embreex.rtcore_scene as rtcore_scene
 
         data.validate()
+        motion_slices.apply(data)   # after validate(): its drops renumber triangles
         self.data = data
         materials = [material_desc(m) for m in data.materials]
         radius = scene_radius(data)
@@ -146,10 +147,19 @@ class NativeScene:
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
+        self.slices = (motion_slices.build_slice_scenes(data, rtcore_scene, mesh_construction)
+                       if data.motion_slices is not None else None)
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
                               or not data.world.is_black())
+
+    def tracer_for(self, worker):
+        """What a worker traces with: embree's scene, or with moving objects the time slices
+        (tempera/motion_slices.py), which read the worker's per-ray shutter times."""
+        if self.slices is None:
+            return self.embree
+        return motion_slices.TimeSlicedTracer(*self.slices, worker)
 
     @property
     def width(self) -> int:

@@ -220,7 +220,7 @@ class Renderer:
     def _drive(self, worker, lock) -> None:
         """The wavefront loop. Only the worker's own calls write its state (embree reads its
         ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
-        embree = self.scene.embree
+        embree = self.scene.tracer_for(worker)     # embree, or its time slices (motion blur)
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)

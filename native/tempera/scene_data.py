@@ -54,6 +54,11 @@ class Camera:
     fisheye_lens: float = 10.5
     sensor_width: float = 36.0
     sensor_height: float = 24.0
+    # Motion blur (native/src/shutter_motion.h): the shutter's inverse CDF over normalised
+    # time (empty: no motion blur), and the camera's rigid steps over the shutter, 7 floats
+    # each (position, quaternion x y z w; empty: it does not move).
+    shutter: list = field(default_factory=list)
+    motion: list = field(default_factory=list)
 
 
 @dataclass
@@ -156,6 +161,11 @@ class SceneData:
     # (T, 3, 4) float32: the render colour attribute per corner, only when a material has a
     # Color Attribute node.
     corner_colors: np.ndarray | None = None
+    # Motion blur: per moving object (name, (4, 4) matrix where it is baked, (M, 4, 4) world
+    # matrices at the motion steps over the shutter); tempera/motion_slices.py turns them
+    # into per-slice triangle copies, listed per slice in motion_slices (K, N) int32.
+    object_motion: list = field(default_factory=list)
+    motion_slices: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
