@@ -16,7 +16,7 @@ from cycles_reference import assert_matches, cycles_reference, luminance, prepar
 from test_cameras_cycles import material, mesh_object
 
 SPP = 64
-THRESHOLD = 0.05
+THRESHOLD = 0.1            # the lit ball is ~0.8, the floor ~0.02
 
 
 def build_scene(width=64, height=32):
@@ -71,10 +71,11 @@ def _fcurves(ob):
                 yield from bag.fcurves
 
 
-def streak(img):
-    """Centroid and RMS spread (pixels) along x and y of the lit ball's luminance."""
-    y = luminance(img)
-    w = np.where(y > THRESHOLD, y, 0.0)
+def streak(img, mask):
+    """Centroid and RMS spread (pixels) along x and y of the lit ball's luminance, over the
+    pixels of mask (one mask for both images: a threshold per image would pick pixels by
+    their noise)."""
+    w = np.where(mask, luminance(img), 0.0)
     rows, cols = np.indices(w.shape)
     total = w.sum()
     cx, cy = (w * (cols + 0.5)).sum() / total, (w * (rows + 0.5)).sum() / total
@@ -84,7 +85,8 @@ def streak(img):
 
 
 def compare_streaks(label, ref, img, spread_tolerance=0.02):
-    (c_ref, s_ref), (c, s) = streak(ref), streak(img)
+    mask = luminance(ref) > THRESHOLD
+    (c_ref, s_ref), (c, s) = streak(ref, mask), streak(img, mask)
     print(f"{label}: centroid {np.round(c_ref, 3)} vs {np.round(c, 3)}, spread "
           f"{np.round(s_ref, 3)} vs {np.round(s, 3)}")
     assert np.all(np.abs(c - c_ref) < 0.15), (label, c_ref, c)
@@ -134,5 +136,21 @@ def test_motion_blur_matches_cycles(case):
         # Negative control: a shutter 10% shorter shrinks the streak beyond the tolerance.
         scene.render.motion_blur_shutter = 0.9
         short, _ = tempera_render(scene, SPP)
-        _, s_short = streak(short.image)
+        _, s_short = streak(short.image, luminance(ref) > THRESHOLD)
         assert abs(s_short[0] / s_ref[0] - 1) > 0.04
+
+
+def test_metropolis_mutates_the_shutter_time():
+    """REMLT with the time as a primary-sample coordinate: the same streak as Cycles'. Its
+    pixels are correlated, so the mean gets the 2% target without a noise estimate."""
+    from addon.export.render_depsgraph import export_for_render
+    from tempera.renderer import Renderer, RenderSettings
+    scene, ball, _ = build_scene()
+    animate(ball, "location", [(-1.5, 0, 0.5), (1.5, 0, 0.5)])
+    ref, _ = cycles_reference(scene, SPP)
+    data = export_for_render(scene)
+    img = Renderer(data, RenderSettings(algorithm="remlt", spp=4 * SPP, seed=3)).run().image
+    ratio = img[..., :3].mean() / ref[..., :3].mean()
+    print(f"remlt motion blur: mean ratio {ratio:.4f}")
+    assert abs(ratio - 1) < 0.02
+    compare_streaks("remlt translate", ref, img, spread_tolerance=0.03)

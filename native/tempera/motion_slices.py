@@ -20,17 +20,20 @@ import math
 import numpy as np
 
 DEFAULT_SLICES = 32
-SLICE_TRIANGLE_BUDGET = 4_000_000   # triangles over all copies; past it K shrinks (warned)
+# Triangles over all slice scenes (each holds the static ones too); past it K shrinks.
+SLICE_TRIANGLE_BUDGET = 8_000_000
 
 
-def slice_count(moving_triangles: int, warnings: list) -> int:
+def slice_count(static_triangles: int, moving_triangles: int, warnings: list) -> int:
     if moving_triangles == 0:
         return 0
     k = DEFAULT_SLICES
-    if k * moving_triangles > SLICE_TRIANGLE_BUDGET:
-        k = max(3, SLICE_TRIANGLE_BUDGET // moving_triangles)
-        warnings.append(f"Motion Blur: {moving_triangles} moving triangles; {k} time slices "
-                        f"instead of {DEFAULT_SLICES} to stay in memory (moving edges step more)")
+    per_slice = static_triangles + moving_triangles
+    if k * per_slice > SLICE_TRIANGLE_BUDGET:
+        k = max(3, SLICE_TRIANGLE_BUDGET // per_slice)
+        warnings.append(f"Motion Blur: {per_slice} triangles per time slice; {k} slices "
+                        f"instead of {DEFAULT_SLICES} to stay in memory (moving edges step "
+                        f"further between slices)")
     return k
 
 
@@ -40,7 +43,7 @@ def add_time_slices(data, moving, transforms_at):
     the world-space transform (4x4) that moves object i from where it is baked to where it
     is at tau."""
     total = sum(count for _, count in moving)
-    k = slice_count(total, data.warnings)
+    k = slice_count(data.num_triangles - total, total, data.warnings)
     if k == 0:
         return
     T, V = data.num_triangles, data.positions.shape[0]
@@ -201,20 +204,25 @@ class TimeSlicedTracer:
         times = (self.worker.ray_times if query == "INTERSECT" else self.worker.shadow_times)[:n]
         slot = np.rint(times * (self.k - 1)).astype(np.int64)
         np.clip(slot, 0, self.k - 1, out=slot)
+        # One gather into slice order, contiguous runs per slice (embree takes the views as
+        # they are), one scatter back: the per-slice cost is the embree call alone.
         order = np.argsort(slot, kind="stable")
-        counts = np.bincount(slot, minlength=self.k)
-        out = np.empty(n, np.int32)
+        ends = np.cumsum(np.bincount(slot, minlength=self.k))
+        o, d = origins[order], directions[order]
+        t = None if dists is None else dists[order]
+        sorted_out = np.empty(n, np.int32)
         start = 0
         for j in range(self.k):
-            c = int(counts[j])
-            if c == 0:
+            end = int(ends[j])
+            if end == start:
                 continue
-            idx = order[start:start + c]
-            start += c
-            o, d = origins[idx], directions[idx]
             if query == "INTERSECT":
-                prim = self.scenes[j].run(o, d).astype(np.int64)
-                out[idx] = np.where(prim >= 0, self.maps[j][np.maximum(prim, 0)], -1)
+                prim = self.scenes[j].run(o[start:end], d[start:end])
+                sorted_out[start:end] = np.where(prim >= 0, self.maps[j][prim], -1)
             else:
-                out[idx] = self.scenes[j].run(o, d, dists=dists[idx].copy(), query=query)
+                sorted_out[start:end] = self.scenes[j].run(o[start:end], d[start:end],
+                                                           dists=t[start:end], query=query)
+            start = end
+        out = np.empty(n, np.int32)
+        out[order] = sorted_out
         return out
