@@ -94,5 +94,6 @@ def test_a_moving_emitter_is_not_moved_and_warned():
     snap = Renderer(data, RenderSettings(spp=4, seed=1)).run()
     assert any("'Quad': a moving emitter" in w for w in data.warnings)
     assert data.motion_slices is None
-    _, mean, var = x_moments(snap.image)
-    assert abs(mean) < 1e-3 and var < 0.1
+    still = moving_quad_scene(emission=1.0)
+    still.object_motion = []
+    np.testing.assert_allclose(snap.image, Renderer(still, RenderSettings(spp=4, seed=1)).run().image)
