@@ -12,7 +12,8 @@ import bpy
 import numpy as np
 import pytest
 
-from cycles_reference import assert_matches, cycles_reference, luminance, prepare, tempera_render
+from cycles_reference import assert_matches, cycles_reference, luminance, tempera_render
+from test_cameras_cycles import build_scene as build_camera_scene
 from test_cameras_cycles import material, mesh_object
 
 SPP = 64
@@ -20,15 +21,13 @@ THRESHOLD = 0.1            # the lit ball is ~0.8, the floor ~0.02
 
 
 def build_scene(width=64, height=32):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    prepare(scene, width, height)
-    world = bpy.data.worlds.new("Dark")
-    world.node_tree.nodes['Background'].inputs['Color'].default_value = (0.01, 0.01, 0.01, 1)
-    scene.world = world
-    floor = bpy.data.meshes.new("Floor")
-    floor.from_pydata([(-9, -9, 0), (9, -9, 0), (9, 9, 0), (-9, 9, 0)], [], [(0, 1, 2, 3)])
-    mesh_object("Floor", floor, material("Dark", (0.02, 0.02, 0.02)))
+    """test_cameras_cycles' floor and camera, the floor and world darkened, the block and
+    small ball replaced by a white ball in sunlight."""
+    scene, cam = build_camera_scene(width, height)
+    for name in ("Block", "Ball"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    scene.world.node_tree.nodes['Background'].inputs['Color'].default_value = (0.01, 0.01, 0.01, 1)
+    bpy.data.objects["Floor"].active_material = material("Dark", (0.02, 0.02, 0.02))
     import bmesh
     mesh = bpy.data.meshes.new("Ball")
     bm = bmesh.new()
@@ -41,9 +40,6 @@ def build_scene(width=64, height=32):
     sun.data.energy = 3.0
     sun.rotation_euler = (math.radians(30), 0, math.radians(20))
     scene.collection.objects.link(sun)
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(cam)
-    scene.camera = cam
     cam.location = (0, -6, 2.0)
     cam.rotation_euler = (math.radians(75), 0, 0)
     cam.data.lens = 40
@@ -73,8 +69,7 @@ def _fcurves(ob):
 
 def streak(img, mask):
     """Centroid and RMS spread (pixels) along x and y of the lit ball's luminance, over the
-    pixels of mask (one mask for both images: a threshold per image would pick pixels by
-    their noise)."""
+    pixels of mask (one mask for both images)."""
     w = np.where(mask, luminance(img), 0.0)
     rows, cols = np.indices(w.shape)
     total = w.sum()
@@ -85,7 +80,8 @@ def streak(img, mask):
 
 
 def compare_streaks(label, ref, img, spread_tolerance=0.02):
-    mask = luminance(ref) > THRESHOLD
+    # From both images alike: a mask from one would favour the pixels where its noise is up.
+    mask = luminance(0.5 * (ref + img)) > THRESHOLD
     (c_ref, s_ref), (c, s) = streak(ref, mask), streak(img, mask)
     print(f"{label}: centroid {np.round(c_ref, 3)} vs {np.round(c, 3)}, spread "
           f"{np.round(s_ref, 3)} vs {np.round(s, 3)}")
@@ -136,7 +132,7 @@ def test_motion_blur_matches_cycles(case):
         # Negative control: a shutter 10% shorter shrinks the streak beyond the tolerance.
         scene.render.motion_blur_shutter = 0.9
         short, _ = tempera_render(scene, SPP)
-        _, s_short = streak(short.image, luminance(ref) > THRESHOLD)
+        _, s_short = streak(short.image, luminance(0.5 * (ref + short.image)) > THRESHOLD)
         assert abs(s_short[0] / s_ref[0] - 1) > 0.04
 
 

@@ -72,13 +72,8 @@ Environment::Environment(const World& world, const ImageTexture* texture)
 
 Vec3 Environment::map_radiance(const Vec3& dir) const {
     if (!has_map()) return world_.color;
-    const auto& m = world_.to_texture;
-    Vec3 co(m[0] * dir.x + m[1] * dir.y + m[2] * dir.z + m[3],
-            m[4] * dir.x + m[5] * dir.y + m[6] * dir.z + m[7],
-            m[8] * dir.x + m[9] * dir.y + m[10] * dir.z + m[11]);
-    float len = length(co);
-    if (!(len > 0.f)) return Vec3(0.f);
-    co = co / len;
+    Vec3 co;
+    if (!texture_direction(world_.to_texture, dir, co)) return Vec3(0.f);
     float u, v;
     if (world_.projection == EnvironmentProjection::Equirectangular) {
         u = 0.5f - std::atan2(co.y, co.x) / (2.f * kPi);

@@ -27,13 +27,8 @@ SunDiscLight::SunDiscLight(const SunDisc& disc) : disc_(disc) {
 
 Vec3 SunDiscLight::radiance(const Vec3& dir) const {
     if (!(disc_.half_angle > 0.f)) return Vec3(0.f);
-    const auto& m = disc_.to_texture;
-    Vec3 co(m[0] * dir.x + m[1] * dir.y + m[2] * dir.z + m[3],
-            m[4] * dir.x + m[5] * dir.y + m[6] * dir.z + m[7],
-            m[8] * dir.x + m[9] * dir.y + m[10] * dir.z + m[11]);
-    float len = length(co);
-    if (!(len > 0.f)) return Vec3(0.f);
-    co = co / len;
+    Vec3 co;
+    if (!texture_direction(disc_.to_texture, dir, co)) return Vec3(0.f);
     if (disc_.above_horizon_only && co.z < 0.f) return Vec3(0.f);
     float a = precise_angle(co, disc_.direction);
     if (!(a < disc_.half_angle)) return Vec3(0.f);

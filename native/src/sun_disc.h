@@ -45,6 +45,18 @@ class SunDiscLight {
     float one_minus_cos_ = 0.f, inv_solid_angle_ = 0.f, power_ = 0.f;
 };
 
+// A world direction through a texture vector's 3x4 affine (a Mapping node's), normalised as
+// the Environment and Sky textures read it; false where it has no direction.
+inline bool texture_direction(const std::array<float, 12>& m, const Vec3& dir, Vec3& co) {
+    co = Vec3(m[0] * dir.x + m[1] * dir.y + m[2] * dir.z + m[3],
+              m[4] * dir.x + m[5] * dir.y + m[6] * dir.z + m[7],
+              m[8] * dir.x + m[9] * dir.y + m[10] * dir.z + m[11]);
+    float len = length(co);
+    if (!(len > 0.f)) return false;
+    co = co / len;
+    return true;
+}
+
 // The angle between two unit vectors, accurate when it is tiny (acos of the dot is not).
 inline float precise_angle(const Vec3& a, const Vec3& b) {
     return 2.f * std::atan2(length(a - b), length(a + b));
