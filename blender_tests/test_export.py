@@ -773,10 +773,12 @@ def test_world_environment_texture_and_mapping(scene, export):
     assert not w.visible_camera and w.visible_diffuse
 
 
-def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export):
+def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export, monkeypatch):
     """The Sky Texture is baked from Cycles (blender_tests/test_sky_cycles.py compares the
     renders); each ray type's visibility is honoured without a warning. A Light Path node in
     a baked world warns: the bake sees it as camera rays do."""
+    from addon.export import world_bake
+    monkeypatch.setattr(world_bake, "BAKE_WIDTH", 128)     # a small bake: this is the export
     add_camera()
     scene.world = world = bpy.data.worlds.new("Sky")
     tree = world.node_tree
@@ -785,7 +787,7 @@ def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export
     world.cycles_visibility.glossy = False
     sd = export()
     assert sd.warnings == []
-    assert sd.world.texture is not None and sd.world.texture.width == 2048
+    assert sd.world.texture is not None and sd.world.texture.width == 128
     assert sd.world.sun is not None and sd.world.sun.half_angle == pytest.approx(sky.sun_size / 2)
     assert not sd.world.visible_glossy and sd.world.visible_diffuse and sd.world.visible_transmission
     path = tree.nodes.new('ShaderNodeLightPath')
@@ -793,6 +795,8 @@ def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export
     tree.links.new(path.outputs['Is Camera Ray'], mix.inputs['Fac'])
     tree.links.new(sky.outputs['Color'], mix.inputs['Color1'])
     tree.links.new(mix.outputs['Color'], tree.nodes["Background"].inputs['Color'])
+    # The warning comes before the bake, which need not run again here.
+    monkeypatch.setattr(world_bake, "_bake", lambda *args: (sd.world.texture, None))
     sd = export()
     assert any("'Light Path'" in w and "camera rays" in w for w in sd.warnings)
 

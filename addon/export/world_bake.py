@@ -178,8 +178,10 @@ def _bake(world, sky, owner, log, width):
     return _core.ImageTexture(np.ascontiguousarray(pixels, np.float32)), disc
 
 
-def sky_world(world, sky, owner, log, width=BAKE_WIDTH) -> World:
-    """The world, baked from Cycles (its whole node tree, the disc apart)."""
+def sky_world(world, sky, owner, log, width=None) -> World:
+    """The world, baked from Cycles (its whole node tree, the disc apart), width x width/2
+    (default BAKE_WIDTH)."""
+    width = BAKE_WIDTH if width is None else width
     from .world import is_identity_mapping
     for node in world.node_tree.nodes:
         if node.type == 'LIGHT_PATH':
