@@ -5,6 +5,7 @@
 #include "bsdf.h"
 #include "lights.h"
 #include "offset_ray.h"
+#include "shutter_motion.h"
 
 namespace tempera {
 
@@ -14,8 +15,9 @@ constexpr int kRouletteDepth = 3;  // scatterings before Russian roulette may en
 
 Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
     : scene_(scene), capacity_(capacity), source_(source), paths_(capacity),
-      ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_slot_(capacity),
-      shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)), shadow_t_(capacity),
+      ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_time_(capacity, 0.5f),
+      ray_slot_(capacity), shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)),
+      shadow_t_(capacity), shadow_time_(capacity, 0.5f),
       shadow_slot_(capacity), shadow_value_(capacity) {
     finished_.reserve(capacity);
     size_t registers = 0;
@@ -29,6 +31,7 @@ void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
     float* pd = &ray_d_[3 * size_t(num_rays_)];
     po[0] = o.x; po[1] = o.y; po[2] = o.z;
     pd[0] = d.x; pd[1] = d.y; pd[2] = d.z;
+    ray_time_[num_rays_] = paths_[slot].time;
     ray_slot_[num_rays_++] = slot;
 }
 
@@ -46,8 +49,9 @@ bool Wavefront::begin_path(int slot) {
         lens_u = source_.sample(slot, kDimLensU);
         lens_v = source_.sample(slot, kDimLensV);
     }
+    ps.time = cam.has_motion_blur() ? shutter_time(cam.shutter, source_.sample(slot, kDimTime)) : 0.5f;
     CameraRay ray;
-    if (!cam.generate(ps.camera.film_x, ps.camera.film_y, lens_u, lens_v, ray)) {
+    if (!cam.generate(ps.camera.film_x, ps.camera.film_y, lens_u, lens_v, ray, ps.time)) {
         // No ray here (outside a fisheye's circle): the sample is black. It still goes
         // through the wavefront, with zero throughput, so that it is counted like any other.
         ps.beta = Vec3(0.f);
@@ -97,7 +101,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                                                          tri < 0, ps.bsdf_pdf);
     if (tri < 0) {
         const Environment& env = scene_.environment;
-        if (env.visible(ps.ray_flag)) {
+        if (env.seen_by(ps.ray_flag)) {
             float w = 1.f;
             if (ps.bsdf_pdf > 0.f && scene_.environment_is_light)
                 w = power_heuristic(ps.bsdf_pdf, environment_light_pdf(scene_, d));
@@ -138,7 +142,9 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     LightSample ls;
     if (bsdf.has_smooth_lobe() && sample_light(scene_, hit.p, u_sel, u_l1, u_l2, ls)) {
         float bsdf_pdf;
-        Vec3 f = bsdf.eval(ls.wi, bsdf_pdf);
+        // The world lights only the lobes whose ray type sees it (Cycles' light exclusion).
+        Vec3 f = bsdf.eval(ls.wi, bsdf_pdf,
+                           ls.environment ? scene_.environment.world().visibility : kWorldVisibleAll);
         if (!is_black(f)) {
             float w = ls.delta ? 1.f : power_heuristic(ls.pdf, bsdf_pdf);
             Vec3 value = ps.beta * f * ls.radiance * (bsdf.cos_shading(ls.wi) * w / ls.pdf);
@@ -164,6 +170,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                     so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
                     sd[0] = dir.x; sd[1] = dir.y; sd[2] = dir.z;
                     shadow_t_[j] = tfar;
+                    shadow_time_[j] = ps.time;
                     shadow_slot_[j] = slot;
                     shadow_value_[j] = value;
                 }
@@ -186,7 +193,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
     ps.depth += 1;
-    ps.ray_flag = kWorldVisibleBounce;
+    if (bs.ray_flags != 0) ps.ray_flag = bs.ray_flags;  // a pass-through keeps the ray's type
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
     push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);
 }

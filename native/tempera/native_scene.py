@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 
-from . import _core
+from . import _core, motion_slices
 from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 from .shading import Program
@@ -78,6 +78,8 @@ def world_record(world) -> "_core.World":
     except KeyError as error:
         raise SceneError(f"world '{world.name}': unknown setting {error}") from None
     rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
+    if world.sun is not None:
+        rec.sun = world.sun
     rec.visibility = ((_core.WORLD_VISIBLE_CAMERA if world.visible_camera else 0)
                       | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
                       | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)
@@ -101,6 +103,7 @@ class NativeScene:
         import embreex.rtcore_scene as rtcore_scene
 
         data.validate()
+        motion_slices.apply(data)   # after validate(): its drops renumber triangles
         self.data = data
         materials = [material_desc(m) for m in data.materials]
         radius = scene_radius(data)
@@ -144,10 +147,19 @@ class NativeScene:
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
+        self.slices = (motion_slices.build_slice_scenes(data, rtcore_scene, mesh_construction)
+                       if data.motion_slices is not None else None)
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
                               or not data.world.is_black())
+
+    def tracer_for(self, worker):
+        """What a worker traces with: embree's scene, or with moving objects the time slices
+        (tempera/motion_slices.py), which read the worker's per-ray shutter times."""
+        if self.slices is None:
+            return self.embree
+        return motion_slices.TimeSlicedTracer(*self.slices, worker)
 
     @property
     def width(self) -> int:
