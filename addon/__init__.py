@@ -5,11 +5,12 @@ panels (ui.py). The native core comes from the tempera-render wheel the extensio
 """
 import bpy
 
-from . import engine, properties, ui
+from . import engine, properties, ui, viewport_properties
 
 
 def register():
     properties.register()
+    viewport_properties.register()
     bpy.utils.register_class(engine.TemperaRenderEngine)
     ui.register()
 
@@ -17,4 +18,5 @@ def register():
 def unregister():
     ui.unregister()
     bpy.utils.unregister_class(engine.TemperaRenderEngine)
+    viewport_properties.unregister()
     properties.unregister()

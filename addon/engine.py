@@ -21,6 +21,8 @@ from .frame import Frame, border_region
 from .refresh import RefreshSchedule
 from .settings import render_settings
 from .status import status_line
+from . import viewport_engine
+from .viewport_properties import preview_settings
 
 POLL = 0.1          # seconds between looks at test_break(): Esc stops well within 0.5 s
 STOP_GRACE = 0.3    # how long a cancelled render waits for the workers' last bounces
@@ -46,15 +48,26 @@ class Timings:
 class TemperaRenderEngine(bpy.types.RenderEngine):
     bl_idname = "TEMPERA"
     bl_label = "Tempera"
-    bl_use_preview = False
+    bl_use_preview = True                # material, light and world previews (a small budget)
     bl_use_shading_nodes_custom = False  # Cycles/EEVEE shader nodes, as the exporter reads them
-    bl_use_eevee_viewport = True         # material preview and the viewport use EEVEE
+    bl_use_eevee_viewport = True         # Material Preview uses EEVEE; Rendered is Tempera's
 
     last_timings = None  # of the latest render() call
 
     def __init__(self, *args, **kwargs):
         # Blender may make two engines per job: heavy state waits for render().
         super().__init__(*args, **kwargs)
+
+    # The viewport's Rendered mode (viewport_engine.py); Blender frees the engine when the
+    # view leaves that mode or closes, and the session's workers stop then.
+    def view_update(self, context, depsgraph):
+        viewport_engine.view_update(self, context, depsgraph)
+
+    def view_draw(self, context, depsgraph):
+        viewport_engine.view_draw(self, context, depsgraph)
+
+    def __del__(self):
+        viewport_engine.free(self)
 
     # bpy looks up RNA functions (test_break, update_result) before Python attributes, so
     # nothing can wrap them on the class; tests and benchmarks wrap these two instead.
@@ -100,7 +113,8 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
         scene = depsgraph.scene
         self.update_stats("", "Tempera: exporting")
         try:
-            settings = render_settings(scene.tempera, frame=scene.frame_current)
+            settings = (preview_settings(scene) if self.is_preview else
+                        render_settings(scene.tempera, frame=scene.frame_current))
             data = export_scene(depsgraph, test_break=self._test_break)
         except ExportCancelled:
             timings.cancelled = True

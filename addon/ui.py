@@ -76,6 +76,27 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         layout.prop(props, "pixel_filter")
 
 
+class TEMPERA_RENDER_PT_viewport(TemperaPanel, Panel):
+    bl_context = "render"
+    bl_label = "Viewport"
+    bl_parent_id = "TEMPERA_RENDER_PT_sampling"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.tempera_viewport
+        layout.prop(props, "algorithm")
+        layout.prop(props, "halt")
+        col = layout.column(align=True)
+        if props.halt in {'SAMPLES', 'BOTH'}:
+            col.prop(props, "samples")
+        if props.halt in {'TIME', 'BOTH'}:
+            col.prop(props, "time_limit")
+        layout.prop(props, "start_divider")
+        layout.prop(props, "preview_samples")
+
+
 class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
     bl_context = "render"
     bl_label = "Metropolis"
@@ -256,6 +277,7 @@ def algorithm_available(identifier: str) -> bool:
 
 CLASSES = (
     TEMPERA_RENDER_PT_sampling,
+    TEMPERA_RENDER_PT_viewport,
     TEMPERA_RENDER_PT_metropolis,
     TEMPERA_RENDER_PT_light_paths,
     TEMPERA_RENDER_PT_performance,

@@ -96,13 +96,15 @@ def scene_radius(data: SceneData) -> float:
 class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
-    def __init__(self, data: SceneData, splat_filter: bool = True):
-        import embreex.mesh_construction as mesh_construction
-        import embreex.rtcore_scene as rtcore_scene
-
+    def __init__(self, data: SceneData, splat_filter: bool = True, embree=None,
+                 material_descs=None):
+        """embree: the EmbreeScene of an earlier NativeScene of the same triangles, to reuse
+        (an interactive edit of materials, lamps, world or camera); material_descs: the
+        material_desc() of each of data.materials, made ahead (only the edited ones anew)."""
         data.validate()
         self.data = data
-        materials = [material_desc(m) for m in data.materials]
+        materials = (material_descs if material_descs is not None
+                     else [material_desc(m) for m in data.materials])
         radius = scene_radius(data)
         with np.errstate(over="ignore", invalid="ignore"):  # checked just below
             records = light_records(data.lights, data.warnings).reshape(-1, 24).astype(np.float32)
@@ -138,12 +140,7 @@ class NativeScene:
             world_texture=data.world.texture,
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
-        self.embree = rtcore_scene.EmbreeScene()
-        if data.num_triangles:
-            mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)
-        # embree builds its BVH on the first query; do it now, before workers share it.
-        probe = np.zeros((1, 3), np.float32)
-        self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
+        self.embree = embree if embree is not None else embree_scene(data)
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
@@ -156,3 +153,17 @@ class NativeScene:
     @property
     def height(self) -> int:
         return int(self.data.camera.height)
+
+
+def embree_scene(data: SceneData):
+    """embree's scene of data's triangles, its BVH built."""
+    import embreex.mesh_construction as mesh_construction
+    import embreex.rtcore_scene as rtcore_scene
+
+    scene = rtcore_scene.EmbreeScene()
+    if data.num_triangles:
+        mesh_construction.TriangleMesh(scene, data.positions, data.triangles)
+    # embree builds its BVH on the first query; do it now, before workers share it.
+    probe = np.zeros((1, 3), np.float32)
+    scene.run(probe, np.array([[0, 0, 1]], np.float32))
+    return scene

@@ -174,14 +174,17 @@ class Snapshot:
 class Renderer:
     """Render one SceneData. Use run() to block, or start()/snapshot()/wait()/cancel()."""
 
-    def __init__(self, data: SceneData, settings: RenderSettings):
+    def __init__(self, data: SceneData, settings: RenderSettings, scene: NativeScene = None):
+        """scene: a NativeScene already built from `data` (the viewport reuses parts of the
+        last one across edits); None builds it here."""
         settings.validate()
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
         self.settings = settings
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
-        self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
+        self.scene = scene if scene is not None else NativeScene(
+            data, splat_filter=settings.pixel_filter == "splat")
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:

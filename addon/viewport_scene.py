@@ -1,0 +1,138 @@
+"""The viewport's SceneData, changed in place by edits, and the native scene built from it.
+
+Geometry stays baked in world space, as the final render has it. An edit touches only its
+part of the arrays and says what the native scene must rebuild:
+- moving an object re-transforms that object's vertices and normals in place by
+  new @ old^-1 (float64, rounded once to float32: the drift after n moves is about
+  sqrt(n) float32 roundings, 6e-6 relative after 10^4 moves), then embree rebuilds its BVH;
+- a geometry edit splices the object's new triangles in place of its old ones;
+- a material, lamp or world edit replaces those records; embree's scene and the other
+  materials' compiled records are kept, and only the core scene (its tables and light
+  distribution) is rebuilt.
+Edits run on the viewport's render thread, with the workers stopped, never on Blender's.
+"""
+import numpy as np
+
+from tempera.native_scene import NativeScene, embree_scene, material_desc
+
+# Arrays of SceneData with one row per vertex, and with one per triangle.
+VERTEX_ARRAYS = ("positions", "texture_coords")
+TRIANGLE_ARRAYS = ("triangles", "normals", "material_ids", "uvs", "corner_colors",
+                   "triangle_instance")
+
+
+class ViewportScene:
+    def __init__(self, data, matrices: dict):
+        self.data = data
+        self.matrices = matrices     # object name -> (4, 4) float64 of its baked vertices
+        self.embree = None           # embree's scene of data's triangles, while it holds
+        self.descs = [None] * len(data.materials)   # material_desc() cache, by material id
+        self.geometry_changed = True
+
+    # -- edits -----------------------------------------------------------------------
+    def move(self, name: str, matrix: np.ndarray) -> None:
+        """The object `name` (one objects entry, not an instance) placed by `matrix` now."""
+        index = self.entry(name)
+        old = self.matrices[name]
+        relative = matrix @ np.linalg.inv(old)
+        data = self.data
+        _, t0, nt = data.objects[index]
+        v0, v1 = self.vertex_range(t0, nt)
+        linear, offset = relative[:3, :3], relative[:3, 3]
+        positions = data.positions[v0:v1]
+        positions[:] = positions.astype(np.float64) @ linear.T + offset
+        normals = data.normals[t0:t0 + nt].reshape(-1, 3)
+        # The inverse transpose's direction is the cofactor matrix (det > 0, checked by the
+        # caller: a mirroring move needs the winding swapped, which a re-export does).
+        c0, c1, c2 = linear[:, 0], linear[:, 1], linear[:, 2]
+        cofactor = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=1)
+        moved = normals.astype(np.float64) @ cofactor.T
+        length = np.linalg.norm(moved, axis=1, keepdims=True)
+        normals[:] = moved / np.where(length > 0, length, 1.0)
+        if data.instance_info is not None:
+            from tempera import _core
+            location = _core.InstanceInfo.LOCATION.value
+            data.instance_info[index, location:location + 3] = matrix[:3, 3]
+        self.matrices[name] = matrix
+        self.embree, self.geometry_changed = None, True
+
+    def reshape(self, name: str, arrays: dict, matrix: np.ndarray) -> None:
+        """The object `name`'s triangles replaced by `arrays` (bake()'s, of it alone, with
+        material ids already the scene's)."""
+        data = self.data
+        index = self.entry(name)
+        _, t0, nt = data.objects[index]
+        v0, v1 = self.vertex_range(t0, nt)
+        new_nv, new_nt = len(arrays["positions"]), len(arrays["triangles"])
+        for key in VERTEX_ARRAYS:
+            _splice(data, key, v0, v1, arrays.get(key), new_nv)
+        shift = new_nv - (v1 - v0)
+        old_triangles = data.triangles
+        new_triangles = arrays["triangles"] + v0
+        for key in TRIANGLE_ARRAYS:
+            part = new_triangles if key == "triangles" else arrays.get(key)
+            if key == "triangle_instance" and data.triangle_instance is not None:
+                part = np.full(new_nt, index, np.int32)
+            _splice(data, key, t0, t0 + nt, part, new_nt)
+        after = slice(t0 + new_nt, None)
+        data.triangles[after][old_triangles[t0 + nt:] >= v1] += shift
+        data.objects[index] = (name, t0, new_nt)
+        for i in range(index + 1, len(data.objects)):
+            other, start, count = data.objects[i]
+            if start >= t0 + nt:
+                data.objects[i] = (other, start + new_nt - nt, count)
+        self.matrices[name] = matrix
+        self.embree, self.geometry_changed = None, True
+
+    def set_materials(self, materials: dict) -> None:
+        """Material id -> its new tempera.Material."""
+        for i, material in materials.items():
+            self.data.materials[i] = material
+            self.descs[i] = None
+
+    def set_lights(self, names: set, lights: list) -> None:
+        """The lamps called `names` replaced by `lights` (those of them that emit)."""
+        self.data.lights = [light for light in self.data.lights if light.name not in names]
+        self.data.lights += lights
+
+    def set_world(self, world) -> None:
+        self.data.world = world
+
+    # -- reading ---------------------------------------------------------------------
+    def entry(self, name: str) -> int:
+        return next(i for i, entry in enumerate(self.data.objects) if entry[0] == name)
+
+    def vertex_range(self, t0: int, nt: int):
+        """The vertices of triangles [t0, t0 + nt): the bake gives every object its own
+        contiguous block (unreferenced vertices at its ends stay where they are, unused)."""
+        if nt == 0:
+            return 0, 0
+        tris = self.data.triangles[t0:t0 + nt]
+        return int(tris.min()), int(tris.max()) + 1
+
+    def native(self, camera, splat_filter: bool) -> NativeScene:
+        """The native scene of the data with `camera`, reusing what the edits left valid."""
+        self.data.camera = camera
+        for i, desc in enumerate(self.descs):
+            if desc is None:
+                self.descs[i] = material_desc(self.data.materials[i])
+        if self.embree is None:
+            self.embree = embree_scene(self.data)
+        scene = NativeScene(self.data, splat_filter=splat_filter, embree=self.embree,
+                            material_descs=self.descs)
+        self.geometry_changed = False
+        return scene
+
+
+def _splice(data, key, start, stop, part, rows):
+    """data.key[start:stop] replaced by part (`rows` rows), when the scene has that array."""
+    array = getattr(data, key)
+    if array is None:
+        return
+    if part is None:  # the new object lacks it (no UV map, no colours): zeros, as the bake does
+        part = np.zeros((rows,) + array.shape[1:], array.dtype)
+    part = np.asarray(part, array.dtype)
+    if len(part) == stop - start:
+        array[start:stop] = part
+    else:
+        setattr(data, key, np.concatenate([array[:start], part, array[stop:]]))
