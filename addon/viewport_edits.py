@@ -49,8 +49,11 @@ def full_export(depsgraph):
             matrices[inst.object.name] = np.array(inst.matrix_world, np.float64)
     for name, _, _ in data.objects:
         counts[name] = counts.get(name, 0) + 1
+    # An object whose name prefixes instances ("Instancer/Icosphere") makes instances too:
+    # moving it moves them, which only a re-export follows.
+    instancers = {name.split("/")[0] for name in counts if "/" in name}
     objects = {name: i for i, (name, _, _) in enumerate(data.objects)
-               if counts[name] == 1 and name in matrices}
+               if counts[name] == 1 and name in matrices and name not in instancers}
     catalog = Catalog(
         objects=objects, instanced={n for n in counts if n not in objects},
         materials={m.name: i for i, m in enumerate(data.materials)},

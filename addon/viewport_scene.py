@@ -24,6 +24,7 @@ TRIANGLE_ARRAYS = ("triangles", "normals", "material_ids", "uvs", "corner_colors
 class ViewportScene:
     def __init__(self, data, matrices: dict):
         self.data = data
+        self.export_warnings = list(data.warnings)   # validate() appends to data.warnings
         self.matrices = matrices     # object name -> (4, 4) float64 of its baked vertices
         self.embree = None           # embree's scene of data's triangles, while it holds
         self.descs = [None] * len(data.materials)   # material_desc() cache, by material id
@@ -113,6 +114,7 @@ class ViewportScene:
     def native(self, camera, splat_filter: bool) -> NativeScene:
         """The native scene of the data with `camera`, reusing what the edits left valid."""
         self.data.camera = camera
+        self.data.warnings = list(self.export_warnings)
         for i, desc in enumerate(self.descs):
             if desc is None:
                 self.descs[i] = material_desc(self.data.materials[i])

@@ -70,6 +70,7 @@ class ViewportSession:
         self.error = None           # the last SceneError or failure, for the status line
         self.warnings = []
         self.latencies = []         # (kinds, seconds from change to its first image)
+        self.restarts = []          # per restart, seconds: stop, edits, native, first image
         self.ui_seconds = []        # (call, seconds) spent on Blender's thread
         self.status = "Tempera: waiting for the scene"
         self.samples = 0.0
@@ -95,6 +96,10 @@ class ViewportSession:
         try:
             edits, warnings = read_edits(changes, depsgraph, self.catalog)
         except FullExport:
+            self._full(depsgraph, start, "export")
+            return
+        except Exception:  # noqa: BLE001 (a bug in an in-place edit: a full export is right)
+            traceback.print_exc()
             self._full(depsgraph, start, "export")
             return
         kinds = {edit[0] for edit in edits}
@@ -208,7 +213,11 @@ class ViewportSession:
                 pass
 
     def _restart(self, pending, changed_at, kinds):
+        t0 = time.perf_counter()
         self._stop()
+        t1 = time.perf_counter()
+        self._timing = {"stop": t1 - t0}
+        self.restarts.append(self._timing)
         for item in pending:
             if item[0] == "data":
                 self._scene = ViewportScene(item[1], item[2])
@@ -220,6 +229,7 @@ class ViewportSession:
             elif item[0] == "settings":
                 self._settings = item[1:]
         self._generation += 1
+        self._timing["edits"] = time.perf_counter() - t1
         self._latency = (sorted(kinds), changed_at)
         camera = getattr(self, "_view", (None, None))[0]
         if self._scene is None or camera is None:
@@ -241,6 +251,7 @@ class ViewportSession:
         if not self._passes:
             return
         step = self._passes.pop(0)
+        start = time.perf_counter()
         try:
             if step.settings.max_bounces is not None:
                 self._scene.data.max_bounces = step.settings.max_bounces
@@ -251,6 +262,7 @@ class ViewportSession:
             return
         self._schedule = RefreshSchedule(FIRST_REFRESH, REFRESH_GROWTH, REFRESH_CAP,
                                          REFRESH_BUDGET)
+        self._timing.setdefault("native", time.perf_counter() - start)
         self._renderer.start()
 
     def _advance(self):
@@ -280,6 +292,7 @@ class ViewportSession:
         kinds, changed_at = self._latency
         if changed_at is not None:
             self.latencies.append((kinds, time.perf_counter() - changed_at))
+            self._timing["image"] = time.perf_counter() - changed_at
             self._latency = (kinds, None)
         self.samples = image.samples
         self.finished = final

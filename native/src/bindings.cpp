@@ -122,6 +122,9 @@ struct PyPathTracer {
         if (num_workers <= 0 || worker < 0 || worker >= num_workers)
             throw std::invalid_argument("worker index out of range");
         PyScene& ps = nb::cast<PyScene&>(scene_obj);
+        // Allocating and clearing the films takes ~50 ms at 960x540 (the viewport makes
+        // a tracer per restart): other Python threads, Blender's among them, run meanwhile.
+        nb::gil_scoped_release release;
         tracer = std::make_unique<PathTracer>(ps.scene, seed, worker, num_workers, spp, capacity);
     }
     Wavefront& wf() { return tracer->wavefront(); }
