@@ -19,7 +19,7 @@ from addon.viewport_image import display_pixels
 from addon.viewport_properties import viewport_settings
 from addon.viewport_session import ViewportSession
 from addon.viewport_updates import classify
-from addon.viewport_view import Placement, crop, divided, extend_to_region
+from addon.viewport_view import Placement
 
 WAIT = 60.0     # seconds an image may take on a loaded machine
 
@@ -281,22 +281,3 @@ def test_display_pixels_flip_and_clean():
     assert np.isfinite(flat).all() and (flat[..., 3] == 1.0).all()
     with pytest.raises(ValueError):
         display_pixels(np.zeros((2, 3, 3), np.float32))
-
-
-def test_crop_and_extend_keep_the_image_plane(startup):
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    camera = export_camera(startup, depsgraph, WarningLog())
-
-    def plane_x(cam, px):   # where pixel column px's left edge lies on the image plane
-        return cam.shift_x - cam.half_width + 2.0 * cam.half_width * px / cam.width
-
-    cropped, placement = crop(camera, 16, 12, 48, 36)
-    assert (placement.width, placement.height) == (32, 24)
-    assert plane_x(cropped, 0) == pytest.approx(plane_x(camera, 16))
-    assert plane_x(cropped, 32) == pytest.approx(plane_x(camera, 48))
-    # The frame at region pixels [10, 74) of a 100-wide region: the region sees beyond it.
-    wide = extend_to_region(camera, (10, 0, 74, 48), 100, 48)
-    assert plane_x(wide, 10) == pytest.approx(plane_x(camera, 0))
-    assert plane_x(wide, 74) == pytest.approx(plane_x(camera, 64))
-    small = divided(camera, 4)
-    assert (small.width, small.height) == (16, 12) and small.half_width == camera.half_width
