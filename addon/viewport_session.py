@@ -4,8 +4,10 @@ Blender's thread only reads what changed (viewport_edits.py) and queues it; it n
 for the render. The session's own thread stops the workers, applies the queued edits to the
 scene (viewport_scene.py), rebuilds only what they invalidate, and restarts the
 accumulation: first a quick pass of one sample at 1/divider of the resolution, then the
-progressive pass to the viewport's sample count or time. Images are merged on that thread
-and handed over whole (take_image), so drawing copies nothing but the finished pixels.
+progressive pass to the viewport's sample count or time. Images are merged (and put through
+the display transform) on a merge thread of their own, so that a change is seen at once
+even while a full-size merge takes long, and handed over whole (take_image): drawing
+copies nothing but the finished pixels.
 
 Each change's latency (from the moment Blender hands it over to the first image that shows
 it) and the time Blender's thread spent in each call are recorded for the tests and
@@ -14,6 +16,7 @@ docs/ENGINE.md.
 import threading
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 from tempera import SceneError
@@ -146,7 +149,7 @@ class ViewportSession:
     @property
     def rendering(self) -> bool:
         """Whether more images are coming without a change."""
-        return self._renderer is not None or bool(self._pending)
+        return self._renderer is not None or bool(self._pending) or bool(self._merges)
 
     @property
     def closed(self) -> bool:
@@ -175,9 +178,12 @@ class ViewportSession:
 
     # -- the session's thread --------------------------------------------------------
     _renderer = None
+    _merges = ()
 
     def _run(self):
         self._scene = None
+        self._merger = ThreadPoolExecutor(1, thread_name_prefix="tempera-viewport-merge")
+        self._merges = []           # (Future of (image, stats, cpu s), elapsed, scheduled)
         self._settings = (self.settings, self.divider, self.display)
         self._display_key = None
         self._passes = []
@@ -186,7 +192,8 @@ class ViewportSession:
             while True:
                 with self._lock:
                     if not self._pending and not self._closed:
-                        self._lock.wait(POLL if self._renderer is not None else None)
+                        busy = self._renderer is not None or self._merges
+                        self._lock.wait(POLL if busy else None)
                     if self._closed:
                         break
                     pending, self._pending = self._pending, []
@@ -196,11 +203,14 @@ class ViewportSession:
                     self._restart(pending, changed_at, kinds)
                 if self._renderer is not None:
                     self._advance()
+                self._collect()
         except Exception as error:  # noqa: BLE001 (a bug: say so, stop rendering)
             traceback.print_exc()
             self.error = f"{type(error).__name__}: {error}"
         finally:
             self._stop()
+            self._merger.shutdown(wait=True, cancel_futures=True)
+            self._merges = []
             self._scene = None   # the native records go with the thread
 
     def _stop(self):
@@ -272,21 +282,50 @@ class ViewportSession:
         except Exception as error:  # noqa: BLE001 (a worker failed: show it, keep Blender)
             self.error, self._renderer, self._passes = f"{type(error).__name__}: {error}", None, []
             return
-        if finished:
-            self._publish(renderer, final=not self._passes)
+        if finished and self._passes:
+            # The quick pass: small, so merged here and shown before the next pass is built.
             self._renderer = None
+            image, stats, _ = self._merge_now(renderer, False)
+            self._publish(image, stats)
             self._next_pass()
-        elif self._schedule.due(renderer.elapsed):
-            began, cpu = renderer.elapsed, time.thread_time()
-            self._publish(renderer, final=False)
-            self._schedule.done(began, time.thread_time() - cpu)
+        elif finished:
+            self._merge(renderer, final=True, scheduled=False)
+            self._renderer = None
+        elif not self._merges and self._schedule.due(renderer.elapsed):
+            self._merge(renderer, final=False, scheduled=True)
 
-    def _publish(self, renderer, final):
-        pixels = display_pixels(renderer.image(), self._display_view)
+    def _merge(self, renderer, final, scheduled):
+        """Merge the films into display pixels on the merge thread, so that this thread
+        sees the next change at once even while a full-size merge takes long."""
+        # What the image belongs to is taken now: a restart may come before the merge runs.
+        future = self._merger.submit(self._merge_now, renderer, final, self._generation,
+                                     self._view[1], self._display_view)
+        self._merges.append((future, renderer.elapsed, scheduled))
+
+    def _merge_now(self, renderer, final, generation=None, placement=None, view=None):
+        """(ViewportImage, stats, CPU seconds) of the renderer's image now."""
+        if generation is None:
+            generation, placement, view = self._generation, self._view[1], self._display_view
+        cpu = time.thread_time()
+        pixels = display_pixels(renderer.image(), view)
         stats = renderer.stats()
-        view = self._view
-        image = ViewportImage(pixels, renderer.scene.width, renderer.scene.height, view[1],
-                              self._generation, float(stats["spp"]), final)
+        image = ViewportImage(pixels, renderer.scene.width, renderer.scene.height,
+                              placement, generation, float(stats["spp"]), final)
+        return image, stats, time.thread_time() - cpu
+
+    def _collect(self):
+        """Publish the merges that have finished, in order; those of an earlier restart
+        are dropped."""
+        while self._merges and self._merges[0][0].done():
+            future, began, scheduled = self._merges.pop(0)
+            image, stats, cpu = future.result()
+            if image.generation != self._generation:
+                continue
+            if scheduled and self._schedule is not None:
+                self._schedule.done(began, cpu)
+            self._publish(image, stats)
+
+    def _publish(self, image, stats):
         with self._lock:
             self._image = image
         kinds, changed_at = self._latency
@@ -294,10 +333,9 @@ class ViewportSession:
             self.latencies.append((kinds, time.perf_counter() - changed_at))
             self._timing["image"] = time.perf_counter() - changed_at
             self._latency = (kinds, None)
-        self.samples = image.samples
-        self.finished = final
+        self.samples, self.finished = image.samples, image.final
         self.status = (f"Tempera | {stats['algorithm'].upper()} | "
-                       f"{image.samples:.0f} samples" + (" | done" if final else ""))
+                       f"{image.samples:.0f} samples" + (" | done" if image.final else ""))
 
 
 def export_key(scene):
