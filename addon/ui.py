@@ -52,6 +52,19 @@ class TemperaPanel:
         return context.engine in cls.COMPAT_ENGINES
 
 
+def draw_budget(layout, props):
+    """Algorithm and halt condition: the final render's and the viewport's share them."""
+    layout.prop(props, "algorithm")
+    if not algorithm_available(props.algorithm):
+        layout.label(text="Not available in this build yet", icon='ERROR')
+    layout.prop(props, "halt")
+    col = layout.column(align=True)
+    if props.halt in {'SAMPLES', 'BOTH'}:
+        col.prop(props, "samples")
+    if props.halt in {'TIME', 'BOTH'}:
+        col.prop(props, "time_limit")
+
+
 class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
     bl_context = "render"
     bl_label = "Sampling"
@@ -61,15 +74,7 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         props = context.scene.tempera
-        layout.prop(props, "algorithm")
-        if not algorithm_available(props.algorithm):
-            layout.label(text="Not available in this build yet", icon='ERROR')
-        layout.prop(props, "halt")
-        col = layout.column(align=True)
-        if props.halt in {'SAMPLES', 'BOTH'}:
-            col.prop(props, "samples")
-        if props.halt in {'TIME', 'BOTH'}:
-            col.prop(props, "time_limit")
+        draw_budget(layout, props)
         col = layout.column(align=True)
         col.prop(props, "seed")
         col.prop(props, "use_animated_seed")
@@ -86,13 +91,7 @@ class TEMPERA_RENDER_PT_viewport(TemperaPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         props = context.scene.tempera_viewport
-        layout.prop(props, "algorithm")
-        layout.prop(props, "halt")
-        col = layout.column(align=True)
-        if props.halt in {'SAMPLES', 'BOTH'}:
-            col.prop(props, "samples")
-        if props.halt in {'TIME', 'BOTH'}:
-            col.prop(props, "time_limit")
+        draw_budget(layout, props)
         layout.prop(props, "start_divider")
         layout.prop(props, "preview_samples")
 
