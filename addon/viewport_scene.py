@@ -4,7 +4,9 @@ Geometry stays baked in world space, as the final render has it. An edit touches
 part of the arrays and says what the native scene must rebuild:
 - moving an object re-transforms that object's vertices and normals in place by
   new @ old^-1 (float64, rounded once to float32: the drift after n moves is about
-  sqrt(n) float32 roundings, 6e-6 relative after 10^4 moves), then embree rebuilds its BVH;
+  sqrt(n) float32 roundings, 6e-6 relative after 10^4 moves); embree's scene splits into
+  the rest and the moved objects (viewport_bvh.py), so that after an object's first move
+  only its own BVH is rebuilt;
 - a geometry edit splices the object's new triangles in place of its old ones;
 - a material, lamp or world edit replaces those records; embree's scene and the other
   materials' compiled records are kept, and only the core scene (its tables and light
@@ -14,6 +16,8 @@ Edits run on the viewport's render thread, with the workers stopped, never on Bl
 import numpy as np
 
 from tempera.native_scene import NativeScene, embree_scene, material_desc
+
+from .viewport_bvh import SplitScene, embree_of
 
 # Arrays of SceneData with one row per vertex, and with one per triangle.
 VERTEX_ARRAYS = ("positions", "texture_coords")
@@ -27,6 +31,8 @@ class ViewportScene:
         self.export_warnings = list(data.warnings)   # validate() appends to data.warnings
         self.matrices = matrices     # object name -> (4, 4) float64 of its baked vertices
         self.embree = None           # embree's scene of data's triangles, while it holds
+        self.moving = set()          # objects moved since the export: their own BVH
+        self.static_part = None      # (EmbreeScene, triangle ids) of all other triangles
         self.descs = [None] * len(data.materials)   # material_desc() cache, by material id
         self.geometry_changed = True
 
@@ -55,6 +61,9 @@ class ViewportScene:
             location = _core.InstanceInfo.LOCATION.value
             data.instance_info[index, location:location + 3] = matrix[:3, 3]
         self.matrices[name] = matrix
+        if name not in self.moving:
+            self.moving.add(name)
+            self.static_part = None     # rebuilt once without it
         self.embree, self.geometry_changed = None, True
 
     def reshape(self, name: str, arrays: dict, matrix: np.ndarray) -> None:
@@ -83,6 +92,8 @@ class ViewportScene:
             if start >= t0 + nt:
                 data.objects[i] = (other, start + new_nt - nt, count)
         self.matrices[name] = matrix
+        # Triangle ids moved: every BVH is rebuilt, whole again.
+        self.moving, self.static_part = set(), None
         self.embree, self.geometry_changed = None, True
 
     def set_materials(self, materials: dict) -> None:
@@ -119,11 +130,30 @@ class ViewportScene:
             if desc is None:
                 self.descs[i] = material_desc(self.data.materials[i])
         if self.embree is None:
-            self.embree = embree_scene(self.data)
+            self.data.validate()    # first: it may drop degenerate triangles
+            self.embree = self._embree()
         scene = NativeScene(self.data, splat_filter=splat_filter, embree=self.embree,
                             material_descs=self.descs)
         self.geometry_changed = False
         return scene
+
+
+    def _embree(self):
+        data = self.data
+        if not self.moving:
+            return embree_scene(data)
+        moving = np.zeros(data.num_triangles, bool)
+        for name in self.moving:
+            _, t0, nt = data.objects[self.entry(name)]
+            moving[t0:t0 + nt] = True
+        if self.static_part is None:
+            ids = np.flatnonzero(~moving)
+            self.static_part = (embree_of(data.positions, data.triangles[ids]), ids)
+        ids = np.flatnonzero(moving)
+        # Only the moved objects' vertices go to embree, which copies what it is given.
+        used, corners = np.unique(data.triangles[ids], return_inverse=True)
+        part = embree_of(data.positions[used], corners.reshape(-1, 3).astype(np.int32))
+        return SplitScene(*self.static_part, part, ids)
 
 
 def _splice(data, key, start, stop, part, rows):

@@ -115,6 +115,14 @@ def assert_same_geometry(data, reference):
         assert got[name][2] == want[name][2]
 
 
+def reference_pixels(session):
+    """What a fresh export of the scene renders with the session's camera and settings."""
+    from tempera.renderer import Renderer
+    data = fresh_export()
+    data.camera = session.camera
+    return display_pixels(Renderer(data, session.settings).run().image)
+
+
 def test_updates_classify_each_kind_of_edit(startup):
     seen = []
     recorder = Recorder(lambda depsgraph: seen.append(classify(depsgraph)))
@@ -155,6 +163,13 @@ def test_a_move_restarts_without_a_reexport_and_matches_one(session):
     assert kinds == ["move"]
     assert_same_geometry(session._scene.data, fresh_export())
     assert not np.array_equal(moved[-1].pixels, first[-1].pixels)
+    # Rendered through the split BVH, the pixels are a fresh export's; and again after a
+    # second move, which rebuilds only the moved object's part.
+    assert session._scene.moving == {'Cube'}
+    np.testing.assert_allclose(moved[-1].pixels, reference_pixels(session), atol=1e-5)
+    edit(lambda: setattr(cube, 'location', (-0.4, 0.3, 0.0)))
+    again = final_image(session)[-1]
+    np.testing.assert_allclose(again.pixels, reference_pixels(session), atol=1e-5)
 
 
 def test_moving_a_parent_moves_its_child_in_place(session):
