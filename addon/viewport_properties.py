@@ -28,9 +28,11 @@ class TemperaViewportSettings(bpy.types.PropertyGroup):
         name="Time Limit", default=60.0, min=0.1, soft_max=3600.0, unit='TIME_ABSOLUTE',
         description="Seconds the viewport refines the image after a change")
     start_divider: IntProperty(
-        name="Start Resolution Divider", default=4, min=1, max=64,
-        description="The first pass after a change renders one sample per pixel at this "
-                    "fraction of the view's resolution (1: none), so that edits show at once")
+        name="Start Resolution Divider", default=8, min=1, max=64,
+        description="After a change, the first pass renders one sample per pixel at this "
+                    "fraction of the view's resolution, and the next ones at twice, four "
+                    "times... the pixels along each side up to half of it (1: none), so that "
+                    "edits show at once")
     preview_samples: IntProperty(
         name="Preview Samples", default=16, min=1, soft_max=1024,
         description="Samples per pixel of the material, light and world previews")

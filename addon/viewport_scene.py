@@ -134,6 +134,10 @@ class ViewportScene:
             self.embree = self._embree()
         scene = NativeScene(self.data, splat_filter=splat_filter, embree=self.embree,
                             material_descs=self.descs)
+        # The core borrows these arrays; a later edit may replace them in data while this
+        # scene's workers still wind down (viewport_session.py), so the scene keeps them.
+        scene.borrowed = ([getattr(self.data, key) for key in VERTEX_ARRAYS + TRIANGLE_ARRAYS]
+                          + [self.data.instance_info, self.data.world])
         self.geometry_changed = False
         return scene
 
@@ -163,8 +167,7 @@ def _splice(data, key, start, stop, part, rows):
         return
     if part is None:  # the new object lacks it (no UV map, no colours): zeros, as the bake does
         part = np.zeros((rows,) + array.shape[1:], array.dtype)
+    # Always a new array: workers still winding down read the old one (never in place,
+    # or their triangles could index vertices their positions do not have).
     part = np.asarray(part, array.dtype)
-    if len(part) == stop - start:
-        array[start:stop] = part
-    else:
-        setattr(data, key, np.concatenate([array[:start], part, array[stop:]]))
+    setattr(data, key, np.concatenate([array[:start], part, array[stop:]]))

@@ -3,8 +3,8 @@
 Blender's thread only reads what changed (viewport_edits.py) and queues it; it never waits
 for the render. The session's own thread stops the workers, applies the queued edits to the
 scene (viewport_scene.py), rebuilds only what they invalidate, and restarts the
-accumulation: first a quick pass of one sample at 1/divider of the resolution, then the
-progressive pass to the viewport's sample count or time. Images are merged (and put through
+accumulation: first quick passes of one sample per pixel at 1/divider of the resolution and
+then at twice the pixels along each side, up to half of it, then the progressive pass to the viewport's sample count or time. Images are merged (and put through
 the display transform) on a merge thread of their own, so that a change is seen at once
 even while a full-size merge takes long, and handed over whole (take_image): drawing
 copies nothing but the finished pixels.
@@ -179,11 +179,13 @@ class ViewportSession:
     # -- the session's thread --------------------------------------------------------
     _renderer = None
     _merges = ()
+    _retiring = ()
 
     def _run(self):
         self._scene = None
         self._merger = ThreadPoolExecutor(1, thread_name_prefix="tempera-viewport-merge")
         self._merges = []           # (Future of (image, stats, cpu s), elapsed, scheduled)
+        self._retiring = []         # cancelled renderers whose workers are still winding down
         self._settings = (self.settings, self.divider, self.display)
         self._display_key = None
         self._passes = []
@@ -192,7 +194,7 @@ class ViewportSession:
             while True:
                 with self._lock:
                     if not self._pending and not self._closed:
-                        busy = self._renderer is not None or self._merges
+                        busy = self._renderer is not None or self._merges or self._retiring
                         self._lock.wait(POLL if busy else None)
                     if self._closed:
                         break
@@ -204,6 +206,7 @@ class ViewportSession:
                 if self._renderer is not None:
                     self._advance()
                 self._collect()
+                self._reap()
         except Exception as error:  # noqa: BLE001 (a bug: say so, stop rendering)
             traceback.print_exc()
             self.error = f"{type(error).__name__}: {error}"
@@ -214,17 +217,40 @@ class ViewportSession:
             self._scene = None   # the native records go with the thread
 
     def _stop(self):
-        renderer, self._renderer = self._renderer, None
-        if renderer is not None:
-            renderer.cancel()
+        """Stop every renderer and wait for its workers (the session ends)."""
+        self._retire()
+        for renderer in self._retiring:
             try:
                 renderer.wait()
             except Exception:  # noqa: BLE001 (its error no longer matters)
                 pass
+        self._retiring = []
+
+    def _retire(self):
+        """Tell the running renderer to stop, without waiting: its workers finish the paths
+        in flight (10-90 ms here) while the next pass is being built. They read only what
+        they were built with: the arrays an edit replaces stay referenced by their
+        NativeScene (ViewportScene.native), and an in-place move changes only vertex
+        values under them, in an image nobody will see."""
+        renderer, self._renderer = self._renderer, None
+        if renderer is not None:
+            renderer.cancel()
+            self._retiring.append(renderer)
+
+    def _reap(self):
+        """Forget the retired renderers whose workers have ended."""
+        alive = []
+        for renderer in self._retiring:
+            try:
+                if not renderer.wait(0.0):
+                    alive.append(renderer)
+            except Exception:  # noqa: BLE001 (a retired render's error no longer matters)
+                pass
+        self._retiring = alive
 
     def _restart(self, pending, changed_at, kinds):
         t0 = time.perf_counter()
-        self._stop()
+        self._retire()
         t1 = time.perf_counter()
         self._timing = {"stop": t1 - t0}
         self.restarts.append(self._timing)
@@ -248,10 +274,7 @@ class ViewportSession:
         if display != self._display_key:
             self._display_view = None if display is None else DisplayView(*display)
             self._display_key = display
-        full = Pass(camera, settings)
-        quick = Pass(divided(camera, divider), replace(settings, spp=1, time=None,
-                                                       algorithm="pt"))
-        self._passes = [quick, full] if divider > 1 else [full]
+        self._passes = first_passes(camera, settings, divider) + [Pass(camera, settings)]
         self.error = None
         self._next_pass()
 
@@ -336,6 +359,17 @@ class ViewportSession:
         self.samples, self.finished = image.samples, image.final
         self.status = (f"Tempera | {stats['algorithm'].upper()} | "
                        f"{image.samples:.0f} samples" + (" | done" if image.final else ""))
+
+
+def first_passes(camera, settings, divider):
+    """One path-traced sample per pixel at 1/divider of the resolution, then at twice as
+    many pixels along each side, up to half the full resolution (divider 8: 1/8, 1/4, 1/2)."""
+    quick = replace(settings, spp=1, time=None, algorithm="pt")
+    passes = []
+    while divider > 1:
+        passes.append(Pass(divided(camera, divider), quick))
+        divider //= 2
+    return passes
 
 
 def export_key(scene):

@@ -88,8 +88,10 @@ def wait_image(session, answered=0, timeout=120.0):
     raise RuntimeError("no image")
 
 
-def measure(name, heavy, region, threads, repeats, batch):
+def measure(name, heavy, region, threads, repeats, batch, divider):
     scene = open_scene(name, heavy, threads)
+    if divider:
+        scene.tempera_viewport.start_divider = divider
     settings, divider = viewport_settings(scene)
     if batch:
         settings = replace(settings, batch=batch)
@@ -192,13 +194,16 @@ def main():
     parser.add_argument("--region", type=int, nargs=2, default=[960, 540])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--divider", type=int, default=0,
+                        help="the first pass's resolution divider (0: the setting's default)")
     parser.add_argument("--batch", type=int, default=0, help="paths in flight per worker "
                         "(0: the viewport's default)")
     parser.add_argument("--json")
     args = parser.parse_args()
     addon.register()
     cpu, wall = time.process_time(), time.perf_counter()
-    out = [measure(s, args.heavy, args.region, args.threads, args.repeats, args.batch) for s in args.scenes]
+    out = [measure(s, args.heavy, args.region, args.threads, args.repeats, args.batch,
+                   args.divider) for s in args.scenes]
     for row in out:
         print(f"{row['scene']} ({row['triangles']} triangles, {row['region'][0]}x"
               f"{row['region'][1]}, {row['threads']} threads)")

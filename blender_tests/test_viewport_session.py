@@ -153,6 +153,8 @@ def test_a_move_restarts_without_a_reexport_and_matches_one(session):
     first = final_image(session)
     assert first[0].width == 64 // 4 and first[0].samples == pytest.approx(1.0)  # divided pass
     assert first[-1].width == 64 and first[-1].samples == pytest.approx(4.0)
+    widths = [image.width for image in first]
+    assert widths == sorted(widths) and set(widths) <= {16, 32, 64}   # 1/4, 1/2, then full
     cube = bpy.data.objects['Cube']
     edit(lambda: (setattr(cube, 'location', (0.7, -0.3, 0.2)),
                   setattr(cube, 'rotation_euler', (0.3, 0.5, 0.1)),
