@@ -5,8 +5,8 @@ part of the arrays and says what the native scene must rebuild:
 - moving an object re-transforms that object's vertices and normals in place by
   new @ old^-1 (float64, rounded once to float32: the drift after n moves is about
   sqrt(n) float32 roundings, 6e-6 relative after 10^4 moves); embree's scene splits into
-  the rest and the moved objects (viewport_bvh.py), so that after an object's first move
-  only its own BVH is rebuilt;
+  the rest and one part per moved object (viewport_bvh.py), so that after an object's
+  first move no BVH is rebuilt at all: its rays are carried to where its BVH was built;
 - a geometry edit splices the object's new triangles in place of its old ones;
 - a material, lamp or world edit replaces those records; embree's scene and the other
   materials' compiled records are kept, and only the core scene (its tables and light
@@ -17,7 +17,7 @@ import numpy as np
 
 from tempera.native_scene import NativeScene, embree_scene, material_desc
 
-from .viewport_bvh import SplitScene, embree_of
+from .viewport_bvh import Part, SplitScene, embree_of, part_of
 
 # Arrays of SceneData with one row per vertex, and with one per triangle.
 VERTEX_ARRAYS = ("positions", "texture_coords")
@@ -32,7 +32,8 @@ class ViewportScene:
         self.matrices = matrices     # object name -> (4, 4) float64 of its baked vertices
         self.embree = None           # embree's scene of data's triangles, while it holds
         self.moving = set()          # objects moved since the export: their own BVH
-        self.static_part = None      # (EmbreeScene, triangle ids) of all other triangles
+        self.static_part = None      # Part of all other triangles
+        self.parts = {}              # moved object -> (its Part, its matrix when built)
         self.descs = [None] * len(data.materials)   # material_desc() cache, by material id
         self.geometry_changed = True
 
@@ -93,7 +94,7 @@ class ViewportScene:
                 data.objects[i] = (other, start + new_nt - nt, count)
         self.matrices[name] = matrix
         # Triangle ids moved: every BVH is rebuilt, whole again.
-        self.moving, self.static_part = set(), None
+        self.moving, self.static_part, self.parts = set(), None, {}
         self.embree, self.geometry_changed = None, True
 
     def set_materials(self, materials: dict) -> None:
@@ -147,17 +148,22 @@ class ViewportScene:
         if not self.moving:
             return embree_scene(data)
         moving = np.zeros(data.num_triangles, bool)
+        ranges = {}
         for name in self.moving:
             _, t0, nt = data.objects[self.entry(name)]
             moving[t0:t0 + nt] = True
+            ranges[name] = np.arange(t0, t0 + nt)
         if self.static_part is None:
-            ids = np.flatnonzero(~moving)
-            self.static_part = (embree_of(data.positions, data.triangles[ids]), ids)
-        ids = np.flatnonzero(moving)
-        # Only the moved objects' vertices go to embree, which copies what it is given.
-        used, corners = np.unique(data.triangles[ids], return_inverse=True)
-        part = embree_of(data.positions[used], corners.reshape(-1, 3).astype(np.int32))
-        return SplitScene(*self.static_part, part, ids)
+            self.static_part = Part(*part_of(data.positions, data.triangles,
+                                             np.flatnonzero(~moving)))
+        moved = []
+        for name, ids in sorted(ranges.items()):
+            if name not in self.parts:
+                part = Part(*part_of(data.positions, data.triangles, ids))
+                self.parts[name] = (part, self.matrices[name])
+            part, built = self.parts[name]
+            moved.append(Part(part.scene, part.ids, built @ np.linalg.inv(self.matrices[name])))
+        return SplitScene(self.static_part, moved)
 
 
 def _splice(data, key, start, stop, part, rows):
