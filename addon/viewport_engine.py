@@ -52,7 +52,18 @@ def view_draw(engine, context, depsgraph):
     if image is not None:
         texture.update(image)
     texture.draw()
-    engine.update_stats("", f"Tempera: {session.error}" if session.error else session.status)
+    engine.update_stats("", status_text(session))
+
+
+def status_text(session) -> str:
+    """The view's status: the error, or the progress and the first export warning."""
+    if session.error:
+        return f"Tempera: {session.error}"
+    if not session.warnings:
+        return session.status
+    more = len(session.warnings) - 1
+    return (f"{session.status} | {session.warnings[0]}"
+            + (f" (+{more} more in the console)" if more else ""))
 
 
 def free(engine):

@@ -29,8 +29,11 @@ from .viewport_scene import ViewportScene
 from .viewport_updates import classify
 from .viewport_view import camera_key, divided
 
-# Refreshes of the progressive pass: soon, then at a growing interval (refresh.py).
-FIRST_REFRESH = 0.1
+# Refreshes of the progressive pass: soon, then at a growing interval (refresh.py). The
+# first waits for half a second: the 1/2 pass is on screen by then, and while the user drags
+# (a change every few tens of ms) no full-size merge (960x540: 4 films of 4 groups, 0.1-0.3 s
+# of CPU) competes with the quick passes.
+FIRST_REFRESH = 0.5
 REFRESH_GROWTH = 1.5
 REFRESH_CAP = 2.0
 REFRESH_BUDGET = 0.05   # of one core
@@ -109,7 +112,9 @@ class ViewportSession:
         if changes.camera:
             kinds.add("camera")   # the scene camera: view_draw reads it with the view
         if edits:
-            self.warnings += warnings
+            for message in set(warnings) - set(self.warnings):
+                print(f"Tempera viewport: {message}")
+            self.warnings = list(dict.fromkeys(self.warnings + warnings))
             self._queue(("edits", edits), start, kinds)
 
     def _full(self, depsgraph, start, kind):
@@ -119,6 +124,8 @@ class ViewportSession:
             self.error = str(error)
             return
         self.warnings = list(data.warnings)
+        for message in self.warnings:   # the viewport has no report(): the console has them
+            print(f"Tempera viewport: {message}")
         self._queue(("data", data, matrices), start, {kind})
 
     def set_view(self, camera, placement) -> None:

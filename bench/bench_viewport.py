@@ -88,7 +88,7 @@ def wait_image(session, answered=0, timeout=120.0):
     raise RuntimeError("no image")
 
 
-def measure(name, heavy, region, threads, repeats, batch, divider):
+def measure(name, heavy, region, threads, repeats, batch, divider, pause):
     scene = open_scene(name, heavy, threads)
     if divider:
         scene.tempera_viewport.start_divider = divider
@@ -114,9 +114,9 @@ def measure(name, heavy, region, threads, repeats, batch, divider):
     results = {}
     # The control: the ticker's longest gap over a restart-free stretch of the same length
     # (the machine's own scheduling delays, and the running workers' Python between calls).
-    time.sleep(0.3)
+    time.sleep(pause)
     ticker.reset()
-    time.sleep(0.3 * repeats)
+    time.sleep(pause * repeats)
     results["(none)"] = {"latency_ms": 0.0, "latency_max_ms": 0.0, "ui_ms": 0.0,
                          "gil_gap_ms": 1e3 * ticker.worst, "kinds": [], "steps_ms": {}}
 
@@ -146,8 +146,10 @@ def measure(name, heavy, region, threads, repeats, batch, divider):
     for kind, change in edits.items():
         latencies, ui, worst, steps = [], [], [], []
         for i in range(repeats):
-            # Edits arrive while the progressive pass runs, as they do in use.
-            time.sleep(0.3)
+            # Edits arrive while the accumulation runs: --pause 0.3 is a drag's pace (only
+            # quick passes between edits), 2 an edit during a steady render (a full-size
+            # merge may be under way).
+            time.sleep(pause)
             session.take_image()
             ticker.reset()
             before = len(session.ui_seconds)
@@ -186,6 +188,35 @@ def measure(name, heavy, region, threads, repeats, batch, divider):
             "threads": threads, "results": results}
 
 
+def split_cost(name, threads, rounds=3, spp=8):
+    """Samples per second through the split BVH (one moved object) over one BVH, ABBA."""
+    from addon.viewport_edits import full_export
+    from addon.viewport_scene import ViewportScene
+    from tempera.renderer import Renderer
+
+    scene = open_scene(name, 0, threads)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    data, catalog, matrices = full_export(depsgraph)
+    camera = export_camera(scene, depsgraph, WarningLog())
+    settings = replace(viewport_settings(scene)[0], spp=spp, time=None)
+    whole = ViewportScene(data, dict(matrices))
+    whole_native = whole.native(camera, True)
+    split = ViewportScene(data, dict(matrices))
+    mesh = pick_mesh(scene, catalog)
+    split.move(mesh, split.matrices[mesh])     # a move by nothing: the split, same pixels
+    split_native = split.native(camera, True)
+    rates = {"whole": [], "split": []}
+    for label in ["whole", "split", "split", "whole"] * rounds:
+        native = whole_native if label == "whole" else split_native
+        renderer = Renderer(data, settings, scene=native)
+        renderer.run()
+        rates[label].append(renderer.stats()["samples_per_second"])
+    ratio = statistics.median(rates["split"]) / statistics.median(rates["whole"])
+    print(f"{name}: split/whole samples per second {ratio:.3f} "
+          f"(whole {statistics.median(rates['whole']):.0f}/s, moved '{mesh}')")
+    return ratio
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", nargs="+", default=["cornell_area", "glossy", "lamps",
@@ -194,16 +225,24 @@ def main():
     parser.add_argument("--region", type=int, nargs=2, default=[960, 540])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--pause", type=float, default=0.3,
+                        help="seconds between edits (the render runs meanwhile)")
     parser.add_argument("--divider", type=int, default=0,
                         help="the first pass's resolution divider (0: the setting's default)")
     parser.add_argument("--batch", type=int, default=0, help="paths in flight per worker "
                         "(0: the viewport's default)")
+    parser.add_argument("--split-cost", action="store_true",
+                        help="instead: the render speed through the split BVH against one BVH")
     parser.add_argument("--json")
     args = parser.parse_args()
     addon.register()
+    if args.split_cost:
+        for name in args.scenes:
+            split_cost(name, args.threads)
+        return
     cpu, wall = time.process_time(), time.perf_counter()
     out = [measure(s, args.heavy, args.region, args.threads, args.repeats, args.batch,
-                   args.divider) for s in args.scenes]
+                   args.divider, args.pause) for s in args.scenes]
     for row in out:
         print(f"{row['scene']} ({row['triangles']} triangles, {row['region'][0]}x"
               f"{row['region'][1]}, {row['threads']} threads)")

@@ -81,6 +81,16 @@ def test_view_update_and_view_draw_drive_a_session_to_the_texture():
     assert session.closed and session.join(10.0)
 
 
+def test_the_status_shows_the_error_or_the_first_warning():
+    session = SimpleNamespace(error=None, status="Tempera | PT | 3 samples", warnings=[])
+    assert viewport_engine.status_text(session) == "Tempera | PT | 3 samples"
+    session.warnings = ["material 'A': node X is not supported", "light 'L' has zero power"]
+    assert viewport_engine.status_text(session).endswith(
+        "| material 'A': node X is not supported (+1 more in the console)")
+    session.error = "the scene camera 'Empty' is a empty object, not a camera"
+    assert viewport_engine.status_text(session) == f"Tempera: {session.error}"
+
+
 def test_previews_render_with_a_small_path_traced_budget():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
