@@ -6,7 +6,9 @@ part of the arrays and says what the native scene must rebuild:
   new @ old^-1 (float64, rounded once to float32: the drift after n moves is about
   sqrt(n) float32 roundings, 6e-6 relative after 10^4 moves); embree's scene splits into
   the rest and one part per moved object (viewport_bvh.py), so that after an object's
-  first move no BVH is rebuilt at all: its rays are carried to where its BVH was built;
+  first move no BVH is rebuilt at all: its rays are carried to where its BVH was built
+  (in scenes of SPLIT_MIN_TRIANGLES or more; smaller ones rebuild, and a finished
+  accumulation merges the parts again);
 - a geometry edit splices the object's new triangles in place of its old ones;
 - a material, lamp or world edit replaces those records; embree's scene and the other
   materials' compiled records are kept, and only the core scene (its tables and light
@@ -26,6 +28,11 @@ TRIANGLE_ARRAYS = ("triangles", "normals", "material_ids", "uvs", "corner_colors
 
 
 class ViewportScene:
+    # Below this many triangles a move rebuilds the whole BVH: embree builds about 1 us of
+    # CPU per triangle (500k: 0.5 s), so 20k cost ~20 ms, while querying a split scene
+    # renders 25-30% fewer samples per second (bench_viewport.py --split-cost: 0.68-0.76).
+    SPLIT_MIN_TRIANGLES = 20000
+
     def __init__(self, data, matrices: dict):
         self.data = data
         self.export_warnings = list(data.warnings)   # validate() appends to data.warnings
@@ -34,6 +41,7 @@ class ViewportScene:
         self.moving = set()          # objects moved since the export: their own BVH
         self.static_part = None      # Part of all other triangles
         self.parts = {}              # moved object -> (its Part, its matrix when built)
+        self.splits = 0              # native scenes built on a SplitScene
         self.descs = [None] * len(data.materials)   # material_desc() cache, by material id
         self.geometry_changed = True
 
@@ -62,7 +70,7 @@ class ViewportScene:
             location = _core.InstanceInfo.LOCATION.value
             data.instance_info[index, location:location + 3] = matrix[:3, 3]
         self.matrices[name] = matrix
-        if name not in self.moving:
+        if name not in self.moving and data.num_triangles >= self.SPLIT_MIN_TRIANGLES:
             self.moving.add(name)
             self.static_part = None     # rebuilt once without it
         self.embree, self.geometry_changed = None, True
@@ -115,6 +123,14 @@ class ViewportScene:
     def entry(self, name: str) -> int:
         return next(i for i, entry in enumerate(self.data.objects) if entry[0] == name)
 
+    def merge_bvh(self) -> None:
+        """One BVH of all triangles again (when the view is idle: the build holds the GIL),
+        so that the next accumulation renders at full speed."""
+        if self.moving:
+            self.moving, self.static_part, self.parts = set(), None, {}
+            self.data.validate()
+            self.embree = embree_scene(self.data)
+
     def vertex_range(self, t0: int, nt: int):
         """The vertices of triangles [t0, t0 + nt): the bake gives every object its own
         contiguous block (unreferenced vertices at its ends stay where they are, unused)."""
@@ -163,6 +179,7 @@ class ViewportScene:
                 self.parts[name] = (part, self.matrices[name])
             part, built = self.parts[name]
             moved.append(Part(part.scene, part.ids, built @ np.linalg.inv(self.matrices[name])))
+        self.splits += 1
         return SplitScene(self.static_part, moved)
 
 

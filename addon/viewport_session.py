@@ -321,6 +321,7 @@ class ViewportSession:
         elif finished:
             self._merge(renderer, final=True, scheduled=False)
             self._renderer = None
+            self._scene.merge_bvh()   # idle now: the next accumulation gets one BVH
         elif not self._merges and self._schedule.due(renderer.elapsed):
             self._merge(renderer, final=False, scheduled=True)
 

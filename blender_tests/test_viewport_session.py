@@ -149,7 +149,9 @@ def test_updates_classify_each_kind_of_edit(startup):
     assert add.full and any("collection" in r for r in add.reasons)   # negative control
 
 
-def test_a_move_restarts_without_a_reexport_and_matches_one(session):
+def test_a_move_restarts_without_a_reexport_and_matches_one(session, monkeypatch):
+    from addon.viewport_scene import ViewportScene
+    monkeypatch.setattr(ViewportScene, "SPLIT_MIN_TRIANGLES", 0)   # split even this cube
     first = final_image(session)
     assert first[0].width == 64 // 4 and first[0].samples == pytest.approx(1.0)  # divided pass
     assert first[-1].width == 64 and first[-1].samples == pytest.approx(4.0)
@@ -167,10 +169,12 @@ def test_a_move_restarts_without_a_reexport_and_matches_one(session):
     assert not np.array_equal(moved[-1].pixels, first[-1].pixels)
     # Rendered through the split BVH, the pixels are a fresh export's; and again after a
     # second move, which rebuilds only the moved object's part.
-    assert session._scene.moving == {'Cube'}
+    splits = session._scene.splits
+    assert splits > 0 and not session._scene.moving    # split, then merged when finished
     np.testing.assert_allclose(moved[-1].pixels, reference_pixels(session), atol=1e-5)
     edit(lambda: setattr(cube, 'location', (-0.4, 0.3, 0.0)))
     again = final_image(session)[-1]
+    assert session._scene.splits > splits
     np.testing.assert_allclose(again.pixels, reference_pixels(session), atol=1e-5)
 
 
