@@ -13,21 +13,19 @@ ENGINE = 'TEMPERA'
 # Stock 'BLENDER_RENDER' panels that would show what Tempera does not do.
 EXCLUDED = {
     'DATA_PT_light',            # replaced by TEMPERA_LIGHT_PT_light
-    'DATA_PT_preview',          # no preview renders
     'DATA_PT_spot',
     'DATA_PT_camera_dof',       # depth of field is ignored (with a warning)
     'DATA_PT_camera_dof_aperture',
     'DATA_PT_camera_stereoscopy',
     'DATA_PT_lightprobe', 'DATA_PT_lightprobe_display', 'DATA_PT_lightprobe_parallax',
     'DATA_PT_lightprobe_visibility',
-    'MATERIAL_PT_preview',
     'OBJECT_PT_visibility',     # replaced by TEMPERA_OBJECT_PT_visibility (no holdout)
     'RENDER_PT_stereoscopy', 'RENDER_PT_output_views',
     'RENDER_PT_freestyle',
     'VIEWLAYER_PT_layer_passes', 'VIEWLAYER_PT_filter',
 }
-# Engine-neutral panels registered for EEVEE only.
-EXTRA = {'EEVEE_MATERIAL_PT_context_material'}
+# Engine-neutral panels registered for EEVEE only (the material preview is Tempera's render).
+EXTRA = {'EEVEE_MATERIAL_PT_context_material', 'MATERIAL_PT_preview'}
 
 
 def stock_panels():
@@ -269,6 +267,20 @@ class TEMPERA_WORLD_PT_surface(TemperaPanel, Panel):
         draw_node_tree_input(self.layout, context.world.node_tree, "Surface")
 
 
+class TEMPERA_WORLD_PT_preview(TemperaPanel, Panel):
+    """The world preview, rendered by Tempera (no stock panel serves every engine)."""
+    bl_context = "world"
+    bl_label = "Preview"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        return context.world is not None and super().poll(context)
+
+    def draw(self, context):
+        self.layout.template_preview(context.world)
+
+
 def algorithm_available(identifier: str) -> bool:
     from tempera.renderer import AVAILABLE_ALGORITHMS
     return identifier.lower() in AVAILABLE_ALGORITHMS
@@ -283,6 +295,7 @@ CLASSES = (
     TEMPERA_LIGHT_PT_light,
     TEMPERA_OBJECT_PT_visibility,
     TEMPERA_MATERIAL_PT_surface,
+    TEMPERA_WORLD_PT_preview,
     TEMPERA_WORLD_PT_surface,
 )
 

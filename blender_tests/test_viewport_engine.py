@@ -99,3 +99,27 @@ def test_previews_render_with_a_small_path_traced_budget():
     assert (settings.algorithm, settings.spp, settings.time) == ("pt", 16, None)
     scene.tempera_viewport.preview_samples = 4
     assert preview_settings(scene).spp == 4
+
+
+def test_the_viewport_panel_draws_every_viewport_setting():
+    from addon import ui
+    from test_engine_ui import draw
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    drawn = set()
+    for halt in ('SAMPLES', 'TIME', 'BOTH'):
+        scene.tempera_viewport.halt = halt
+        drawn.update(draw(ui.TEMPERA_RENDER_PT_viewport, SimpleNamespace(scene=scene)))
+    settings = {p.identifier for p in scene.tempera_viewport.bl_rna.properties} - {"rna_type",
+                                                                                 "name"}
+    assert settings <= drawn, settings - drawn
+
+
+def test_the_preview_panels_are_shown_now_that_tempera_renders_previews():
+    from bl_ui import properties_data_light, properties_material
+    from addon import ui
+    assert "TEMPERA" in properties_material.MATERIAL_PT_preview.COMPAT_ENGINES
+    assert "TEMPERA" in properties_data_light.DATA_PT_preview.COMPAT_ENGINES
+    world = bpy.data.worlds.new("W")
+    assert ui.TEMPERA_WORLD_PT_preview.poll(SimpleNamespace(world=world, engine='TEMPERA'))
+    assert not ui.TEMPERA_WORLD_PT_preview.poll(SimpleNamespace(world=world, engine='CYCLES'))
