@@ -234,10 +234,9 @@ def test_a_new_object_reexports_everything(session):
 
 
 def test_instancers_reexport_and_plain_objects_move_in_place(startup):
-    import os
-    from conftest import ROOT
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(ROOT, "scenes", "instances.blend"),
-                             load_ui=False)
+    from pathlib import Path
+    scenes = Path(__file__).resolve().parents[1] / "scenes"
+    bpy.ops.wm.open_mainfile(filepath=str(scenes / "instances.blend"), load_ui=False)
     scene = bpy.context.scene
     scene.render.resolution_x, scene.render.resolution_y = 32, 32
     scene.tempera_viewport.samples, scene.tempera_viewport.start_divider = 1, 1
