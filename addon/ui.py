@@ -13,21 +13,19 @@ ENGINE = 'TEMPERA'
 # Stock 'BLENDER_RENDER' panels that would show what Tempera does not do.
 EXCLUDED = {
     'DATA_PT_light',            # replaced by TEMPERA_LIGHT_PT_light
-    'DATA_PT_preview',          # no preview renders
     'DATA_PT_spot',
     'DATA_PT_camera_dof',       # depth of field is ignored (with a warning)
     'DATA_PT_camera_dof_aperture',
     'DATA_PT_camera_stereoscopy',
     'DATA_PT_lightprobe', 'DATA_PT_lightprobe_display', 'DATA_PT_lightprobe_parallax',
     'DATA_PT_lightprobe_visibility',
-    'MATERIAL_PT_preview',
     'OBJECT_PT_visibility',     # replaced by TEMPERA_OBJECT_PT_visibility (no holdout)
     'RENDER_PT_stereoscopy', 'RENDER_PT_output_views',
     'RENDER_PT_freestyle',
     'VIEWLAYER_PT_layer_passes', 'VIEWLAYER_PT_filter',
 }
-# Engine-neutral panels registered for EEVEE only.
-EXTRA = {'EEVEE_MATERIAL_PT_context_material'}
+# Engine-neutral panels registered for EEVEE only (the material preview is Tempera's render).
+EXTRA = {'EEVEE_MATERIAL_PT_context_material', 'MATERIAL_PT_preview'}
 
 
 def stock_panels():
@@ -52,6 +50,19 @@ class TemperaPanel:
         return context.engine in cls.COMPAT_ENGINES
 
 
+def draw_budget(layout, props):
+    """Algorithm and halt condition: the final render's and the viewport's share them."""
+    layout.prop(props, "algorithm")
+    if not algorithm_available(props.algorithm):
+        layout.label(text="Not available in this build yet", icon='ERROR')
+    layout.prop(props, "halt")
+    col = layout.column(align=True)
+    if props.halt in {'SAMPLES', 'BOTH'}:
+        col.prop(props, "samples")
+    if props.halt in {'TIME', 'BOTH'}:
+        col.prop(props, "time_limit")
+
+
 class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
     bl_context = "render"
     bl_label = "Sampling"
@@ -61,19 +72,26 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         props = context.scene.tempera
-        layout.prop(props, "algorithm")
-        if not algorithm_available(props.algorithm):
-            layout.label(text="Not available in this build yet", icon='ERROR')
-        layout.prop(props, "halt")
-        col = layout.column(align=True)
-        if props.halt in {'SAMPLES', 'BOTH'}:
-            col.prop(props, "samples")
-        if props.halt in {'TIME', 'BOTH'}:
-            col.prop(props, "time_limit")
+        draw_budget(layout, props)
         col = layout.column(align=True)
         col.prop(props, "seed")
         col.prop(props, "use_animated_seed")
         layout.prop(props, "pixel_filter")
+
+
+class TEMPERA_RENDER_PT_viewport(TemperaPanel, Panel):
+    bl_context = "render"
+    bl_label = "Viewport"
+    bl_parent_id = "TEMPERA_RENDER_PT_sampling"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        props = context.scene.tempera_viewport
+        draw_budget(layout, props)
+        layout.prop(props, "start_divider")
+        layout.prop(props, "preview_samples")
 
 
 class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
@@ -249,6 +267,20 @@ class TEMPERA_WORLD_PT_surface(TemperaPanel, Panel):
         draw_node_tree_input(self.layout, context.world.node_tree, "Surface")
 
 
+class TEMPERA_WORLD_PT_preview(TemperaPanel, Panel):
+    """The world preview, rendered by Tempera (no stock panel serves every engine)."""
+    bl_context = "world"
+    bl_label = "Preview"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        return context.world is not None and super().poll(context)
+
+    def draw(self, context):
+        self.layout.template_preview(context.world)
+
+
 def algorithm_available(identifier: str) -> bool:
     from tempera.renderer import AVAILABLE_ALGORITHMS
     return identifier.lower() in AVAILABLE_ALGORITHMS
@@ -256,12 +288,14 @@ def algorithm_available(identifier: str) -> bool:
 
 CLASSES = (
     TEMPERA_RENDER_PT_sampling,
+    TEMPERA_RENDER_PT_viewport,
     TEMPERA_RENDER_PT_metropolis,
     TEMPERA_RENDER_PT_light_paths,
     TEMPERA_RENDER_PT_performance,
     TEMPERA_LIGHT_PT_light,
     TEMPERA_OBJECT_PT_visibility,
     TEMPERA_MATERIAL_PT_surface,
+    TEMPERA_WORLD_PT_preview,
     TEMPERA_WORLD_PT_surface,
 )
 
