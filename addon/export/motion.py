@@ -11,8 +11,8 @@ at Cycles' motion steps, read by re-evaluating the render depsgraph at those sub
 - Objects: see tempera/motion_slices.py for how moving geometry is traced.
 
 Not supported, with a warning: rolling shutter, deformation motion (a mesh whose vertices
-change over the shutter renders with its transform motion only), moving emitters (rendered
-where they are at the current frame).
+change over the shutter renders with its transform motion only), moving emitters and moving
+instances (rendered where they are at the current frame).
 """
 from __future__ import annotations
 
@@ -110,6 +110,7 @@ def collect_motion(depsgraph, frame_set, log):
     matrices = {}               # name -> [matrix per step]
     camera_matrices = []
     deform = {}                 # name -> vertex positions per step (first step's count)
+    instanced = {}              # instancer name -> {persistent id: [matrix per step]}
     try:
         for frame, subframe in times:
             frame_set(frame, subframe)
@@ -122,12 +123,23 @@ def collect_motion(depsgraph, frame_set, log):
                         v = np.empty(3 * len(ob.data.vertices), np.float32)
                         ob.data.vertices.foreach_get("co", v)
                         deform.setdefault(ob.name, []).append(v)
+                elif inst.is_instance and ob.type == 'MESH':
+                    parent = inst.parent.name if inst.parent is not None else ob.name
+                    per_id = instanced.setdefault(parent, {})
+                    per_id.setdefault(tuple(inst.persistent_id), []).append(
+                        np.array(inst.matrix_world, np.float64))
     finally:
         frame_set(current, 0.0)
     for name, positions in deform.items():
         if any(p.shape != positions[0].shape or not np.array_equal(p, positions[0]) for p in positions[1:]):
             log.add(f"object '{name}': deformation motion blur is not supported; rendered with "
                     f"its transform motion only")
+    for parent, per_id in instanced.items():
+        if any(len(ms) != len(times) or any(not np.allclose(m, ms[0], atol=0, rtol=1e-7) for m in ms[1:])
+               for ms in per_id.values()):
+            log.add(f"object '{parent}': motion blur of instances (collection, particle or "
+                    f"geometry-nodes instances) is not supported; they render where they are "
+                    f"at the current frame")
     current_matrix = {inst.object.name: np.array(inst.matrix_world, np.float64)
                       for inst in depsgraph.object_instances
                       if inst.object.name in mesh_steps and not inst.is_instance}
