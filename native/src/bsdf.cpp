@@ -1,6 +1,7 @@
 #include "bsdf.h"
 
 #include "albedo_tables.h"
+#include "lobes/sheen.h"
 #include "microfacet.h"
 
 namespace tempera {
@@ -99,26 +100,44 @@ Bsdf::Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns_in, const Vec3& ng, 
     Vec3 ns = front ? ns_in : -ns_in;
     // A shading normal facing away from wo would make the local frame meaningless.
     if (dot(ns, wo) <= 0.f) ns = ng_;
-    frame_ = Frame(ns);
+    Frame& frame = frames_[0];
+    frame = Frame(ns);
     if (tangent) {
         Vec3 t = *tangent - ns * dot(*tangent, ns);
         float len = length(t);
         if (len > 1e-6f && std::isfinite(len)) {
-            frame_.s = t / len;
-            frame_.t = cross(ns, frame_.s);
+            frame.s = t / len;
+            frame.t = cross(ns, frame.s);
             anisotropic_frame_ = true;
         }
     }
     wo_world_ = wo;
-    wo_ = frame_.to_local(wo);
-    wo_.z = std::max(wo_.z, 1e-7f);
+    wo_[0] = frame.to_local(wo);
+    wo_[0].z = std::max(wo_[0].z, 1e-7f);
     smooth_ = false;
     Vec3 layer(1.f);  // what the layers above (coat, sheen) leave to the next lobe
     for (int i = 0; i < num_lobes; ++i) {
+        if (i > 0 && lobes[i].group != lobes[i - 1].group) layer = Vec3(1.f);
         smooth_ |= is_smooth(lobes[i]);
+        frame_ = frame_of(lobes[i], front);
         add_lobe(lobes[i], layer, front);
     }
     for (int i = 0; i < num_; ++i) total_select_ += comps_[i].select;
+}
+
+int Bsdf::frame_of(const Lobe& l, bool front) {
+    if (!l.own_normal) return 0;
+    Vec3 n = front ? l.normal : -l.normal;
+    if (dot(n, wo_world_) <= 0.f) n = ng_;  // as for the shading normal
+    if (dot(n, frames_[0].n) > 1.f - 1e-7f) return 0;
+    for (int k = 1; k < num_frames_; ++k)
+        if (dot(n, frames_[k].n) > 1.f - 1e-7f) return k;
+    if (num_frames_ == kMaxFrames) return 0;
+    int k = num_frames_++;
+    frames_[k] = Frame(n);
+    wo_[k] = frames_[k].to_local(wo_world_);
+    wo_[k].z = std::max(wo_[k].z, 1e-7f);
+    return k;
 }
 
 Component& Bsdf::add(Model model, const Vec3& weight) {
@@ -126,6 +145,7 @@ Component& Bsdf::add(Model model, const Vec3& weight) {
     c.model = model;
     c.fresnel = Fresnel::One;
     c.delta = model == Model::Transparent;
+    c.frame = uint8_t(frame_);
     c.weight = weight;
     c.select = average(weight);
     c.ax = c.ay = 0.f;
@@ -138,7 +158,8 @@ Component& Bsdf::add(Model model, const Vec3& weight) {
 
 void Bsdf::add_lobe(const Lobe& l, Vec3& layer, bool front) {
     const Vec3 raw = l.color / l.weight;  // the colour before the mix weight
-    const float mu = wo_.z;
+    const Vec3& wo = wo_[frame_];
+    const float mu = wo.z;
     // GGX alphas: Cycles' Glossy BSDF convention for anisotropy, isotropic without a tangent.
     auto setup_ggx = [&](Component& c, bool may_be_anisotropic) {
         c.ax = c.ay = l.alpha;
@@ -262,29 +283,52 @@ void Bsdf::add_lobe(const Lobe& l, Vec3& layer, bool front) {
             }
             break;
         }
-        case LobeKind::Sheen:
-            break;  // not yet: the exporter does not emit it
+        case LobeKind::Sheen: {
+            // The top layer of Cycles' Principled BSDF (and the Sheen BSDF alone): the lobes
+            // below get what its albedo leaves, 1 - max(weight x tint x albedo).
+            SheenLtc ltc(mu, l.roughness);
+            if (!ltc.valid()) break;
+            Component& c = add(Model::Sheen, l.color * layer * ltc.albedo);
+            c.ax = ltc.a;
+            c.ay = ltc.b;
+            float txy = std::sqrt(wo.x * wo.x + wo.y * wo.y);
+            if (txy > 1e-7f) {  // the lobe's x axis: wo's tangent direction
+                c.cos_rot = wo.x / txy;
+                c.sin_rot = wo.y / txy;
+            }
+            layer *= Vec3(clamp01(1.f - max_component(l.color * ltc.albedo)));
+            break;
+        }
     }
 }
 
 Vec3 Bsdf::eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const {
     pdf = 0.f;
+    const Vec3& wo = wo_[c.frame];
     switch (c.model) {
         case Model::Lambert:
         case Model::OrenNayar:
             if (!reflect || wi.z <= 0.f) return Vec3(0.f);
             pdf = wi.z * kInvPi;
-            return c.model == Model::Lambert ? Vec3(kInvPi) : c.oren_nayar.f(wo_, wi);
+            return c.model == Model::Lambert ? Vec3(kInvPi) : c.oren_nayar.f(wo, wi);
         case Model::Translucent:
             if (reflect || wi.z >= 0.f) return Vec3(0.f);
             pdf = -wi.z * kInvPi;
             return Vec3(kInvPi);
         case Model::Reflection:
             if (!reflect || wi.z <= 0.f) return Vec3(0.f);
-            return eval_reflection(c, wo_, wi, pdf);
+            return eval_reflection(c, wo, wi, pdf);
         case Model::Glass:
             if (reflect != (wi.z > 0.f)) return Vec3(0.f);
-            return (reflect ? c.f0 : c.b) * eval_rough_glass(c.ax, c.eta, wo_, wi, pdf);
+            return (reflect ? c.f0 : c.b) * eval_rough_glass(c.ax, c.eta, wo, wi, pdf);
+        case Model::Sheen: {
+            if (!reflect || wi.z <= 0.f) return Vec3(0.f);
+            SheenLtc ltc;
+            ltc.a = c.ax;
+            ltc.b = c.ay;
+            pdf = ltc.eval_cos(to_lobe(c, wi));
+            return Vec3(pdf / wi.z);
+        }
         case Model::Transparent:
             break;
     }
@@ -294,15 +338,19 @@ Vec3 Bsdf::eval_component(const Component& c, const Vec3& wi, bool reflect, floa
 Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
     pdf = 0.f;
     if (!(total_select_ > 0.f)) return Vec3(0.f);
-    Vec3 wi = frame_.to_local(wi_world);
+    Vec3 wi[kMaxFrames];
+    for (int k = 0; k < num_frames_; ++k) wi[k] = frames_[k].to_local(wi_world);
     bool reflect = dot(wi_world, ng_) > 0.f;
     Vec3 f(0.f);
     for (int i = 0; i < num_; ++i) {
         const Component& c = comps_[i];
         if (c.delta) continue;
         float p;
-        Vec3 value = eval_component(c, wi, reflect, p);
+        Vec3 value = eval_component(c, wi[c.frame], reflect, p);
         if (p > 0.f) {
+            // f multiplies the shading normal's cosine; a lobe with its own normal has its.
+            if (c.frame != 0)
+                value *= std::fabs(wi[c.frame].z) / std::max(std::fabs(wi[0].z), 1e-7f);
             f += c.weight * value;
             pdf += c.select * p;
         }
@@ -325,6 +373,8 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     float p_lobe = c.select / total_select_;
     float u_inner = clamp01((target - before) / std::max(c.select, 1e-30f));
     u_inner = std::min(u_inner, kOneMinusEpsilon);
+    const Frame& frame = frames_[c.frame];
+    const Vec3& wo = wo_[c.frame];
     Vec3 wi;
     switch (c.model) {
         case Model::Lambert:
@@ -341,22 +391,29 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             return true;
         case Model::Reflection:
             if (c.delta) {
-                wi = Vec3(-wo_.x, -wo_.y, wo_.z);
-                out = {frame_.to_world(wi), c.weight * fresnel(c, wo_.z) / p_lobe, p_lobe, true};
+                wi = Vec3(-wo.x, -wo.y, wo.z);
+                out = {frame.to_world(wi), c.weight * fresnel(c, wo.z) / p_lobe, p_lobe, true};
                 return dot(out.wi, ng_) > 0.f;
             } else {
-                Vec3 wo = to_lobe(c, wo_);
-                wi = from_lobe(c, reflect(wo, GGX(c.ax, c.ay).sample_visible(wo, u1, u2)));
+                Vec3 wo_lobe = to_lobe(c, wo);
+                wi = from_lobe(c, reflect(wo_lobe, GGX(c.ax, c.ay).sample_visible(wo_lobe, u1, u2)));
             }
             break;
+        case Model::Sheen: {
+            SheenLtc ltc;
+            ltc.a = c.ax;
+            ltc.b = c.ay;
+            wi = from_lobe(c, ltc.sample(u1, u2));
+            break;
+        }
         case Model::Glass: {
-            Vec3 h = c.delta ? Vec3(0.f, 0.f, 1.f) : GGX(c.ax).sample_visible(wo_, u1, u2);
-            float F = fresnel_dielectric(dot(wo_, h), c.eta);
+            Vec3 h = c.delta ? Vec3(0.f, 0.f, 1.f) : GGX(c.ax).sample_visible(wo, u1, u2);
+            float F = fresnel_dielectric(dot(wo, h), c.eta);
             bool reflected = u_inner < F;
-            if (reflected) wi = reflect(wo_, h);
-            else if (!refract(wo_, h, c.eta, wi)) return false;
+            if (reflected) wi = reflect(wo, h);
+            else if (!refract(wo, h, c.eta, wi)) return false;
             if (c.delta) {
-                out = {frame_.to_world(wi), c.weight * (reflected ? c.f0 : c.b) / p_lobe,
+                out = {frame.to_world(wi), c.weight * (reflected ? c.f0 : c.b) / p_lobe,
                        p_lobe * (reflected ? F : 1.f - F), true};
                 return (dot(out.wi, ng_) > 0.f) == reflected;
             }
@@ -366,11 +423,11 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             break;
         }
     }
-    Vec3 wi_world = frame_.to_world(wi);
+    Vec3 wi_world = frame.to_world(wi);
     float pdf;
     Vec3 f = eval(wi_world, pdf);
     if (!(pdf > 0.f) || is_black(f)) return false;
-    out = {wi_world, f * (std::fabs(wi.z) / pdf), pdf, false};
+    out = {wi_world, f * (cos_shading(wi_world) / pdf), pdf, false};
     return is_finite(out.weight);
 }
 

@@ -34,20 +34,22 @@ class Bsdf {
     Vec3 eval(const Vec3& wi, float& pdf) const;
     bool sample(float u_lobe, float u1, float u2, BsdfSample& out) const;
     // The shading cosine |wi . ns| that multiplies f.
-    float cos_shading(const Vec3& wi) const { return std::fabs(dot(wi, frame_.n)); }
+    float cos_shading(const Vec3& wi) const { return std::fabs(dot(wi, frames_[0].n)); }
     // The geometric normal turned to the side of wo.
     const Vec3& facing_normal() const { return ng_; }
 
-    enum class Model : uint8_t { Lambert, OrenNayar, Translucent, Reflection, Glass, Transparent };
+    enum class Model : uint8_t { Lambert, OrenNayar, Translucent, Reflection, Glass, Transparent, Sheen };
     enum class Fresnel : uint8_t { One, F82, Remapped, Dielectric };
     // Plain data, set in full by add(): a Bsdf is built at every hit.
     struct Component {
         Model model;
         Fresnel fresnel;
         bool delta;
+        uint8_t frame;              // which normal's frame (0: the shading normal's)
         Vec3 weight;                // multiplies f
         float select;               // relative sampling weight
-        float ax, ay;               // GGX alphas along the (rotated) tangent and bitangent
+        float ax, ay;               // GGX alphas along the (rotated) tangent and bitangent;
+                                    // Sheen: its transform's a and b
         float cos_rot, sin_rot;     // the lobe's tangent, turned from the frame's
         Vec3 f0, b;                 // F82: f0 and b; Remapped: the tinted f0; Glass: the
                                     // reflection and transmission tints
@@ -56,14 +58,19 @@ class Bsdf {
     };
 
   private:
+    // Lobes with their own normal (coat, sheen) get a frame of their own.
+    static constexpr int kMaxFrames = 3;
     void add_lobe(const Lobe& lobe, Vec3& layer, bool front);
     Component& add(Model model, const Vec3& weight);
+    int frame_of(const Lobe& lobe, bool front);
     Vec3 eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const;
 
-    Frame frame_;
+    Frame frames_[kMaxFrames];
+    Vec3 wo_[kMaxFrames];  // wo in each frame
+    int num_frames_ = 1;
+    int frame_ = 0;        // the frame of the lobe being added
     Vec3 ng_;
     Vec3 wo_world_;
-    Vec3 wo_;            // local
     bool anisotropic_frame_ = false;
     // In a union, so that the array is not constructed: a Bsdf is built at every hit and
     // sets only the components its material has (add() fills each in full).

@@ -40,21 +40,31 @@ struct BsdfProbe {
     Scene scene;
     Vec3 wo, tangent;
     bool has_tangent;
+    std::vector<Lobe> lobes;
 
-    BsdfProbe(MaterialDesc material, In<float> wo_, std::optional<In<float>> tangent_)
+    // layer_normal: the own normal of the material's coat and sheen lobes (Coat Normal).
+    BsdfProbe(MaterialDesc material, In<float> wo_, std::optional<In<float>> tangent_,
+              std::optional<In<float>> layer_normal)
         : wo(normalize(vec3_of(wo_, "wo"))), has_tangent(tangent_.has_value()) {
         if (has_tangent) tangent = vec3_of(*tangent_, "tangent");
         std::vector<MaterialDesc> materials;
         materials.push_back(std::move(material));
         scene.build(std::move(materials), nullptr, 0, nullptr);
-        if (scene.materials[0].per_hit)
-            throw std::invalid_argument("the probe takes a constant material");
+        const Material& m = scene.materials[0];
+        if (m.per_hit) throw std::invalid_argument("the probe takes a constant material");
+        lobes.assign(scene.lobes.begin() + m.first_lobe, scene.lobes.begin() + m.first_lobe + m.num_lobes);
+        if (layer_normal) {
+            Vec3 n = normalize(vec3_of(*layer_normal, "layer_normal"));
+            for (Lobe& l : lobes)
+                if (l.kind == LobeKind::Coat || l.kind == LobeKind::Sheen) {
+                    l.own_normal = true;
+                    l.normal = n;
+                }
+        }
     }
     Bsdf bsdf() const {
-        const Material& m = scene.materials[0];
         Vec3 z(0.f, 0.f, 1.f);
-        return Bsdf(scene.lobes.data() + m.first_lobe, m.num_lobes, z, z, wo,
-                    has_tangent ? &tangent : nullptr);
+        return Bsdf(lobes.data(), int(lobes.size()), z, z, wo, has_tangent ? &tangent : nullptr);
     }
 };
 
@@ -73,8 +83,9 @@ void bind_bsdf_probe(nb::module_& m) {
           nb::arg("table"), nb::arg("rough"), nb::arg("mu") = 1.f, nb::arg("eta") = 1.5f,
           "A lookup in the multiple-scattering albedo tables (tests compare them with Monte Carlo).");
     nb::class_<BsdfProbe>(m, "BsdfProbe")
-        .def(nb::init<MaterialDesc, In<float>, std::optional<In<float>>>(), nb::arg("material"),
-             nb::arg("wo"), nb::arg("tangent") = nb::none())
+        .def(nb::init<MaterialDesc, In<float>, std::optional<In<float>>, std::optional<In<float>>>(),
+             nb::arg("material"), nb::arg("wo"), nb::arg("tangent") = nb::none(),
+             nb::arg("layer_normal") = nb::none())
         .def("eval",
              [](const BsdfProbe& p, In<float> wi) {
                  size_t n = wi.size() / 3;

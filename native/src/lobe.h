@@ -28,6 +28,13 @@ struct Lobe {
     bool multiscatter = false;  // multiple-scattering GGX energy compensation
     float roughness = 0; // diffuse, translucent: Oren-Nayar sigma; sheen: its roughness
     float diffuse_roughness = 0;  // plastic: Oren-Nayar sigma of its diffuse base
+    // A lobe with its own normal (a coat's Coat Normal, a sheen over such a coat), in the
+    // hit's own orientation like the shading normal; the others use the shading normal.
+    bool own_normal = false;
+    Vec3 normal{0.f, 0.f, 1.f};
+    // The BSDF node the lobe comes from: a layer (coat, sheen) covers only the lobes of its
+    // own node, not those another node adds beside it in a Mix or Add shader.
+    int group = 0;
     float select_weight; // how often sampling picks this lobe, before the per-hit albedo
 };
 constexpr float kDeltaAlpha = 1e-4f;

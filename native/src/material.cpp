@@ -49,6 +49,7 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& l) {
     l.anisotropy = std::min(std::max(regs[d.anisotropy], -0.99f), 0.99f);
     l.rotation = regs[d.rotation];
     l.multiscatter = d.multiscatter;
+    l.group = d.group;
     l.diffuse_roughness = clamp01(regs[d.diffuse_roughness]);
     float albedo = luminance(l.color);
     // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
@@ -73,6 +74,7 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
             throw std::invalid_argument(owner + ": unknown lobe kind");
         components += num_components(d.kind);
         for_each_parameter(d, [&](int reg, int width) { check(reg, width, "a lobe parameter"); });
+        if (d.normal >= 0) check(d.normal, 3, "a lobe's normal");
     }
     if (components > kMaxComponents || desc.lobes.size() > size_t(kMaxHitLobes))
         throw std::invalid_argument(owner + " has more BSDF lobes than the core supports (" +
@@ -83,8 +85,10 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     if (desc.tangent >= 0) check(desc.tangent, 3, "the tangent");
     program.fold();
     std::vector<std::pair<int, int>> roots = {{desc.emission, 3}};
-    for (const LobeDesc& d : desc.lobes)
+    for (const LobeDesc& d : desc.lobes) {
         for_each_parameter(d, [&](int reg, int width) { roots.emplace_back(reg, width); });
+        if (d.normal >= 0) roots.emplace_back(d.normal, 3);
+    }
     if (desc.normal >= 0) roots.emplace_back(desc.normal, 3);
     if (desc.tangent >= 0) roots.emplace_back(desc.tangent, 3);
     program.prune(roots);
@@ -97,8 +101,10 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
 
     bool constant = desc.normal < 0 && desc.tangent < 0;
-    for (const LobeDesc& d : desc.lobes)
+    for (const LobeDesc& d : desc.lobes) {
         for_each_parameter(d, [&](int reg, int width) { constant &= program.is_constant(reg, width); });
+        constant &= d.normal < 0;  // a lobe's own normal is turned to wo per hit
+    }
     if (!constant) {
         m.per_hit = true;
         m.program = std::move(program);
@@ -126,7 +132,20 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     program.run(sp, regs);
     int count = 0;
     for (const LobeDesc& d : m.hit_lobes) {
-        if (!make_lobe(d, regs, out[count])) continue;
+        Lobe& l = out[count];
+        if (!make_lobe(d, regs, l)) continue;
+        l.own_normal = false;
+        if (d.normal >= 0) {
+            Vec3 n = load3(regs + d.normal);
+            float len = length(n);
+            if (len > 0.f && std::isfinite(len)) {
+                n = n / len;
+                // A coat is specular: Cycles lifts its normal so that wo reflects off it.
+                if (l.kind == LobeKind::Coat) n = valid_specular_reflection(sp.ng, sp.wo, n);
+                l.normal = sp.backfacing ? -n : n;
+                l.own_normal = true;
+            }
+        }
         ++count;
     }
     // Programs work facing wo, as Cycles does; the BSDF takes the hit's own orientation.

@@ -21,6 +21,8 @@ struct LobeDesc {
     LobeKind kind = LobeKind::Diffuse;
     int color = 0, weight = 0, roughness = 0, ior = 0, tint = 0, specular = 0;
     int anisotropy = 0, rotation = 0, diffuse_roughness = 0;
+    int normal = -1;  // vec3 register of the lobe's own normal (coat, sheen), or -1
+    int group = 0;    // its BSDF node (see Lobe::group)
     bool multiscatter = false;
 };
 

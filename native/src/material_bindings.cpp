@@ -152,6 +152,8 @@ void bind_materials(nb::module_& m) {
         .def_rw("anisotropy", &LobeDesc::anisotropy)
         .def_rw("rotation", &LobeDesc::rotation)
         .def_rw("diffuse_roughness", &LobeDesc::diffuse_roughness)
+        .def_rw("normal", &LobeDesc::normal)
+        .def_rw("group", &LobeDesc::group)
         .def_rw("multiscatter", &LobeDesc::multiscatter);
 
     nb::class_<MaterialDesc>(m, "MaterialDesc")

@@ -33,6 +33,8 @@ def material_desc(m) -> "_core.MaterialDesc":
         d.multiscatter = bool(lobe.multiscatter)
         for name, width in LOBE_FIELDS.items():
             setattr(d, name, program.reg(getattr(lobe, name), width).index)
+        d.normal = -1 if lobe.normal is None else program.reg(lobe.normal, 3).index
+        d.group = int(lobe.group)
         descs.append(d)
     desc.lobes = descs
     desc.emission = program.reg(m.emission, 3).index

@@ -101,6 +101,8 @@ class Lobe:
     anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
     rotation: float = 0.0         # of the anisotropy tangent, in turns
     diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
+    normal: object = None         # coat, sheen: a Reg of the lobe's own normal, or None
+    group: int = 0                # its BSDF node: coat and sheen layer only their own group
 
 
 @dataclass

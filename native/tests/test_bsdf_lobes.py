@@ -28,12 +28,10 @@ MIN_EXPECTED = 5.0
 P_MIN = 1e-4         # chi-square significance (the suite runs a few dozen of them)
 
 
-def probe(lobes, wo, tangent=None):
+def probe(lobes, wo, tangent=None, layer_normal=None):
     records = material_desc(Material("m", list(lobes)))
-    wo = np.asarray(wo, np.float32)
-    if tangent is None:
-        return _core.BsdfProbe(records, wo)
-    return _core.BsdfProbe(records, wo, np.asarray(tangent, np.float32))
+    as_array = (lambda v: None if v is None else np.asarray(v, np.float32))
+    return _core.BsdfProbe(records, as_array(wo), as_array(tangent), as_array(layer_normal))
 
 
 def direction(theta_deg, phi_deg=0.0):
@@ -129,7 +127,17 @@ CASES = {
                            Lobe("plastic", color=(0.8, 0.2, 0.2), roughness=0.6)], 55),
     "transparent_mix": ([Lobe("transparent", color=WHITE, weight=0.3),
                          Lobe("diffuse", color=(0.8, 0.8, 0.8), weight=0.7)], 30),
+    "sheen": ([Lobe("sheen", color=(0.9, 0.7, 0.5), roughness=0.5)], 60),
+    "sheen_smooth": ([Lobe("sheen", color=WHITE, roughness=0.2)], 75),
+    "sheen_over_coat_over_plastic": ([Lobe("sheen", color=WHITE, roughness=0.7, weight=0.8),
+                                      Lobe("coat", color=WHITE, roughness=0.3, ior=1.5, weight=0.6),
+                                      Lobe("plastic", color=(0.2, 0.5, 0.8), roughness=0.5)], 40),
 }
+# A coat (and the sheen over it) with its own normal, tilted from the shading normal.
+COAT_NORMAL = [0.35, -0.2, 0.91]
+LAYERED = [Lobe("sheen", color=WHITE, roughness=0.6, weight=0.7),
+           Lobe("coat", color=WHITE, roughness=0.35, ior=1.5),
+           Lobe("plastic", color=(0.6, 0.4, 0.3), roughness=0.5)]
 ANISOTROPIC = ([Lobe("glossy", color=WHITE, roughness=0.6, anisotropy=0.6, rotation=0.15)], 50)
 
 
@@ -296,3 +304,48 @@ def test_colours_above_one_stay_finite_and_positive(kind):
     lobes = [Lobe(kind, color=(3.0, 1.0, 0.0), roughness=1.0, multiscatter=True)]
     _, weight, _, ok, _ = draw(probe(lobes, direction(60)), n=5000, seed=6)
     assert ok.any() and np.isfinite(weight).all() and (weight >= 0).all()
+
+
+def test_own_normal_layers_sample_their_pdf():
+    """Coat and sheen in frames of their own (Coat Normal): sampling follows eval's pdf, each
+    weight is f |cos| / pdf, and a white furnace stays bounded."""
+    p = probe(LAYERED, direction(50, 20.0), layer_normal=COAT_NORMAL)
+    assert sampling_p_value(p) > P_MIN
+    wi, weight, pdf, ok, delta = draw(p, n=20_000, seed=2)
+    smooth = ok.astype(bool) & ~delta.astype(bool)
+    f, pdf_eval = p.eval(wi[smooth])
+    np.testing.assert_allclose(pdf[smooth], pdf_eval, rtol=2e-4)
+    np.testing.assert_allclose(weight[smooth], f * (np.abs(wi[smooth, 2]) / pdf_eval)[:, None],
+                               rtol=2e-4, atol=1e-6)
+    white = [Lobe("sheen", color=WHITE, roughness=0.6), Lobe("coat", color=WHITE, roughness=0.35),
+             Lobe("diffuse", color=WHITE)]
+    _, weight, _, ok, _ = draw(probe(white, direction(50, 20.0), layer_normal=COAT_NORMAL))
+    w = weight.mean(axis=1) * ok
+    assert w.mean() <= 1.0 + 4 * w.std() / math.sqrt(N) + 2e-3
+
+
+def test_own_normal_turns_the_coat():
+    """Negative control: the tilted coat's highlight moves, so the shading normal's pdf no
+    longer describes its samples."""
+    coat = [Lobe("coat", color=WHITE, roughness=0.3, ior=1.5)]
+    tilted = probe(coat, direction(40, 20.0), layer_normal=COAT_NORMAL)
+    flat = probe(coat, direction(40, 20.0))
+    assert sampling_p_value(tilted, lambda d: flat.eval(d)[1]) < 1e-6
+
+
+def test_sheen_is_a_layer_over_its_own_node_only():
+    """The sheen layer lowers the lobes of its BSDF node by what it reflects, 1 - max(albedo),
+    and leaves another node's lobes (a Mix or Add beside it) as they are."""
+    wo = direction(70, 10.0)
+    d = np.asarray([direction(30, 200.0)], np.float32)
+    diffuse = probe([Lobe("diffuse", color=WHITE)], wo).eval(d)[0][0, 0]
+    sheen = [Lobe("sheen", color=WHITE, roughness=0.8, group=1)]
+    alone = probe(sheen, wo)
+    _, weight, _, ok, _ = draw(alone, n=2000)
+    albedo = weight[ok.astype(bool), 0].mean()       # every weight is the albedo
+    assert 0.2 < albedo < 0.7
+    sheen_f = alone.eval(d)[0][0, 0]
+    layered = probe(sheen + [Lobe("diffuse", color=WHITE, group=1)], wo).eval(d)[0][0, 0]
+    beside = probe(sheen + [Lobe("diffuse", color=WHITE, group=2)], wo).eval(d)[0][0, 0]
+    np.testing.assert_allclose(layered, sheen_f + (1 - albedo) * diffuse, rtol=1e-5)
+    np.testing.assert_allclose(beside, sheen_f + diffuse, rtol=1e-5)

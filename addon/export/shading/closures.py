@@ -32,6 +32,7 @@ class ClosureCompiler:
     def __init__(self, values):
         self.v = values
         self.normals = []      # (node description, normal value) of BSDFs with a linked Normal
+        self.groups = 0        # BSDF nodes compiled so far: each one's lobes are a group
 
     def warn(self, message, harmless=False):
         self.v.warn(message, harmless)
@@ -47,7 +48,12 @@ class ClosureCompiler:
             self.warn(f"node {where(node, context)} of type {node.bl_idname} is not supported; "
                       f"rendered as grey diffuse")
             return Closure([Lobe('diffuse', color=GREY)])
-        return handler(self, node, context)
+        closure = handler(self, node, context)
+        if node.type not in ('MIX_SHADER', 'ADD_SHADER'):
+            # A BSDF node's layers (coat, sheen) cover its own lobes only.
+            self.groups += 1
+            closure.lobes = [replace(lobe, group=self.groups) for lobe in closure.lobes]
+        return closure
 
     # Helpers
 
@@ -172,6 +178,14 @@ class ClosureCompiler:
         self._normal(node, context)
         return Closure([Lobe('diffuse', color=self._in(node, 'Color', context))])
 
+    def sheen(self, node, context):
+        self._normal(node, context)
+        if node.distribution != 'MICROFIBER':
+            self.warn(f"Sheen BSDF {where(node, context)} uses the {node.distribution} "
+                      f"distribution; rendered as Microfiber")
+        return Closure([Lobe('sheen', color=self._in(node, 'Color', context),
+                             roughness=self._in(node, 'Roughness', context))])
+
     def holdout(self, node, context):
         self.warn(f"Holdout {where(node, context)} is not supported; rendered as black")
         return Closure()
@@ -199,14 +213,10 @@ class ClosureCompiler:
     def principled(self, node, context):
         v, get = self.v, (lambda key: self._in(node, key, context))
         self._normal(node, context)
-        if v.linked(node.inputs['Coat Normal'], context):
-            self.warn(f"Principled BSDF {where(node, context)} input 'Coat Normal' is not "
-                      f"supported; the coat uses the BSDF's normal")
         for key, neutral, instead in (
                 ('Subsurface Weight', 0.0, "approximated by the diffuse base (no light travels "
                                           "under the surface)"),
-                ('Thin Film Thickness', 0.0, "rendered without thin film"),
-                ('Sheen Weight', 0.0, "rendered without sheen")):
+                ('Thin Film Thickness', 0.0, "rendered without thin film")):
             value = get(key)
             if isinstance(value, Reg) or value != neutral:
                 shown = "linked" if isinstance(value, Reg) else f"= {value:g}"
@@ -229,9 +239,21 @@ class ClosureCompiler:
                       multiscatter=multiscatter)
         coat = get('Coat Weight')
         coat = max(coat, 0.0) if not isinstance(coat, Reg) else v.math('MAXIMUM', coat, 0.0)
+        sheen = get('Sheen Weight')
+        sheen = max(sheen, 0.0) if not isinstance(sheen, Reg) else v.math('MAXIMUM', sheen, 0.0)
+        coat_normal = sheen_normal = None
+        if v.linked(node.inputs['Coat Normal'], context):
+            coat_normal = get('Coat Normal')
+            # Cycles: the sheen's normal leans from the BSDF's to the coat's by the coat weight.
+            normal = get('Normal') if v.linked(node.inputs['Normal'], context) else v.input('NORMAL')
+            w = v.clamp01(coat)
+            sheen_normal = v.mix_vec(w, normal, coat_normal)
         lobes = [
+            # Cycles' order, top to bottom: sheen, coat, then the base.
+            Lobe('sheen', color=get('Sheen Tint'), roughness=get('Sheen Roughness'),
+                 weight=sheen, normal=sheen_normal),
             Lobe('coat', color=get('Coat Tint'), roughness=get('Coat Roughness'),
-                 ior=get('Coat IOR'), weight=coat),
+                 ior=get('Coat IOR'), weight=coat, normal=coat_normal),
             Lobe('metal', color=base, tint=tint, weight=metallic, **shared),
             # Cycles tints each crossing by sqrt(base), so in and out come to base once; the
             # reflection is untinted.
@@ -245,9 +267,9 @@ class ClosureCompiler:
         ]
         closure = Closure([lobe for lobe in lobes if not _is_zero(lobe.weight)],
                           self._emission(node, context, 'Emission Color', 'Emission Strength'))
-        if not _is_zero(coat) and closure.emission != BLACK:
-            self.warn(f"Principled BSDF {where(node, context)}: emission under a coat is not "
-                      f"attenuated by it (Cycles attenuates it); rendered unattenuated")
+        if (not _is_zero(coat) or not _is_zero(sheen)) and closure.emission != BLACK:
+            self.warn(f"Principled BSDF {where(node, context)}: emission under a coat or sheen "
+                      f"is not attenuated by it (Cycles attenuates it); rendered unattenuated")
         alpha = v.clamp01(get('Alpha'))
         if isinstance(alpha, Reg) or alpha < 1.0:
             # Cycles: a transparent closure of weight 1 - alpha, and alpha times the rest.
@@ -272,6 +294,7 @@ HANDLERS = {
     'BSDF_TRANSPARENT': ClosureCompiler.transparent,
     'SUBSURFACE_SCATTERING': ClosureCompiler.subsurface,
     'HOLDOUT': ClosureCompiler.holdout,
+    'BSDF_SHEEN': ClosureCompiler.sheen,
     'BSDF_PRINCIPLED': ClosureCompiler.principled,
     'EMISSION': ClosureCompiler.emission,
     'MIX_SHADER': ClosureCompiler.mix_shader,
