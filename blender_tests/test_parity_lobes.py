@@ -55,7 +55,29 @@ CASES = {
     # Principled Alpha: a card in front of the world, so that no shadow falls through it.
     "transparent": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)}),
                         card=True),
+    # Sheen (Cycles' microfiber LTC) as the Principled BSDF's top layer, and the Sheen BSDF.
+    "sheen_principled": dict(sphere_shader=principled(
+        Roughness=0.6, **{'Base Color': (0.5, 0.1, 0.1, 1), 'Sheen Weight': 1.0,
+                          'Sheen Roughness': 0.4, 'Sheen Tint': (0.9, 0.9, 0.6, 1)})),
+    "sheen_bsdf": dict(sphere_shader=shader_node('ShaderNodeBsdfSheen', Color=(0.9, 0.7, 0.5, 1),
+                                                 Roughness=0.3)),
+    # Coat Normal: a bumped coat (and the sheen leaning to it) over a smooth base.
+    "coat_normal": dict(sphere_shader=lambda nt: coat_normal_shader(nt)),
 }
+
+
+def coat_normal_shader(nt):
+    node = principled(Roughness=0.5, **{'Base Color': (0.2, 0.4, 0.8, 1), 'Coat Weight': 0.8,
+                                        'Coat Roughness': 0.15, 'Sheen Weight': 0.5})(nt)
+    noise = nt.nodes.new('ShaderNodeTexNoise')
+    noise.inputs['Scale'].default_value = 4.0
+    bump = nt.nodes.new('ShaderNodeBump')
+    bump.inputs['Strength'].default_value = 0.6
+    nt.links.new(noise.outputs['Fac'], bump.inputs['Height'])
+    nt.links.new(bump.outputs['Normal'], node.inputs['Coat Normal'])
+    return node
+
+
 # Known differences, as fractions of the mean: none so far.
 ALLOWANCE = {}
 
