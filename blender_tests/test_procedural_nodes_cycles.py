@@ -222,3 +222,18 @@ def test_color_attribute_matches_cycles(tmp_path):
     z, report, data = compare_built(sc, tmp_path)
     assert data.corner_colors is not None
     assert np.all(np.abs(z) < K), report
+
+
+def test_generated_ignores_deforming_modifiers(tmp_path):
+    """Generated reads the mesh before its deforming modifiers (Cycles' undeformed
+    coordinates): a sphere squashed and moved by a Simple Deform and a Displace modifier
+    keeps the gradient of its undeformed shape."""
+    from test_graph_cycles import build_scene
+    sc = build_scene(linear_gradient_material)
+    sphere = sc.objects["Sphere"]
+    displace = sphere.modifiers.new("Displace", 'DISPLACE')
+    displace.strength = 0.25
+    taper = sphere.modifiers.new("Taper", 'SIMPLE_DEFORM')
+    taper.deform_method, taper.factor, taper.deform_axis = 'TAPER', 0.8, 'Z'
+    z, report, data = compare_built(sc, tmp_path)
+    assert np.all(np.abs(z) < K), report

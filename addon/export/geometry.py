@@ -32,6 +32,9 @@ class MeshArrays:
     # coordinates map to [0, 1]; auto texture space makes it the mesh's bounds.
     texspace: tuple = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
     colors: np.ndarray | None = None   # (T, 3, 4) float32: the render colour attribute
+    # (V, 3): the undeformed positions Generated reads (Cycles' orco), when a deforming
+    # modifier or shape key moved the vertices; None: the positions themselves.
+    orco: np.ndarray | None = None
 
     @property
     def num_triangles(self) -> int:
@@ -117,6 +120,26 @@ def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
     return (positions - loc) * inv + 0.5
 
 
+def _undeformed(ob, arrays: MeshArrays) -> None:
+    """Cycles' Generated coordinates come from the mesh before its modifiers and shape keys
+    (and its texture space from that mesh): when those only moved the vertices, the
+    original mesh's vertices are the ones Generated reads. Modifiers that change the vertex
+    count (subdivision, say) keep the evaluated positions, as they already subdivide the
+    undeformed cage."""
+    original = getattr(ob, 'original', None)
+    if original is None or original is ob or original.type != 'MESH':
+        return
+    base = original.data
+    if not (len(original.modifiers) or base.shape_keys) or len(base.vertices) != len(arrays.positions):
+        return
+    orco = np.empty(len(base.vertices) * 3, np.float32)
+    base.vertices.foreach_get('co', orco)
+    orco = orco.reshape(-1, 3)
+    if not np.array_equal(orco, arrays.positions):
+        arrays.orco = orco
+        arrays.texspace = (tuple(base.texspace_location), tuple(base.texspace_size))
+
+
 def _render_uv_layer(mesh):
     # Rendering uses the layer flagged for render, which need not be the one being edited.
     for layer in mesh.uv_layers:
@@ -156,6 +179,7 @@ class GeometryCollector:
         arrays = self._meshes.get(key)
         if arrays is None:
             arrays = self._meshes[key] = read_mesh(mesh, self.colors)
+            _undeformed(ob, arrays)
             self._instances[key] = []
         if arrays.num_triangles == 0:
             return
@@ -287,7 +311,8 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
         # Object and Generated coordinates are the mesh's, the same for every instance.
         coords = out['texture_coords'][v0:v0 + k * nv].reshape(k, nv, 6)
         coords[:, :, :3] = mesh.positions
-        coords[:, :, 3:] = generated_coords(mesh.positions, mesh.texspace)
+        coords[:, :, 3:] = generated_coords(mesh.positions if mesh.orco is None else mesh.orco,
+                                            mesh.texspace)
     if uvs is not None and mesh.uvs is not None:
         uvs[:] = mesh.uvs
     colors = None if out['corner_colors'] is None else out['corner_colors'][t0:t0 + k * nt].reshape(k, nt, 3, 4)
