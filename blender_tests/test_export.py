@@ -421,12 +421,16 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
 
 def test_principled_layers_are_lobes_top_to_bottom(scene, export):
     mat = principled("Layered", Roughness=0.25, Coat_Weight=0.5, Coat_Roughness=0.1,
-                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2)
+                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2,
+                     Sheen_Roughness=0.3, Sheen_Tint=(0.9, 0.9, 0.5, 1))
     m, warnings = export_material(export, mat)
-    assert warnings == ["material 'Layered': Principled BSDF 'Principled BSDF' input 'Sheen "
-                        "Weight' = 0.2 is not supported; rendered without sheen"]
-    assert [lobe.kind for lobe in m.lobes] == ['coat', 'plastic']
-    coat, plastic = m.lobes
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['sheen', 'coat', 'plastic']
+    sheen, coat, plastic = m.lobes
+    assert (sheen.weight, sheen.roughness) == pytest.approx((0.2, 0.3))
+    assert sheen.color == pytest.approx((0.9, 0.9, 0.5))
+    assert len({lobe.group for lobe in m.lobes}) == 1   # one node: the layers cover its lobes
+    assert sheen.normal is None and coat.normal is None  # no Coat Normal: the BSDF's normal
     assert (coat.weight, coat.roughness, coat.ior) == pytest.approx((0.5, 0.1, 1.6))
     assert coat.color == pytest.approx((0.9, 0.8, 0.7))
     assert plastic.multiscatter          # the default distribution is Multiscatter GGX
