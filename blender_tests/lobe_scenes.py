@@ -99,8 +99,7 @@ def build(sphere_shader, floor_shader=None, *, spp=64, world=0.6, sun=2.0, card=
     """A fresh scene: the sphere has sphere_shader, the floor floor_shader (default Principled).
 
     card=True instead shows one square card facing the camera in front of the world, with no
-    floor and no sun: nothing for the card to cast a shadow on (for pass-through lobes,
-    whose shadows Tempera does not let light through).
+    floor and no sun: a pass-through lobe seen against the world alone.
     """
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene

@@ -52,9 +52,13 @@ CASES = {
                           'Coat Roughness': 0.1, 'Coat Tint': (0.8, 0.6, 0.4, 1)})),
     "translucent": dict(sphere_shader=shader_node('ShaderNodeBsdfTranslucent',
                                                   Color=(0.7, 0.8, 0.9, 1))),
-    # Principled Alpha: a card in front of the world, so that no shadow falls through it.
+    # Principled Alpha: a card in front of the world.
     "transparent": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)}),
                         card=True),
+    # Transparent shadows: a sphere of Principled Alpha, and one of a tinted Transparent BSDF
+    # mixed with a diffuse, each shadowing the floor under the sun.
+    "transparent_shadow": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)})),
+    "transparent_bsdf_shadow": dict(sphere_shader=lambda nt: transparent_mix_shader(nt)),
     # Sheen (Cycles' microfiber LTC) as the Principled BSDF's top layer, and the Sheen BSDF.
     "sheen_principled": dict(sphere_shader=principled(
         Roughness=0.6, **{'Base Color': (0.5, 0.1, 0.1, 1), 'Sheen Weight': 1.0,
@@ -64,6 +68,16 @@ CASES = {
     # Coat Normal: a bumped coat (and the sheen leaning to it) over a smooth base.
     "coat_normal": dict(sphere_shader=lambda nt: coat_normal_shader(nt)),
 }
+
+
+def transparent_mix_shader(nt):
+    clear = shader_node('ShaderNodeBsdfTransparent', Color=(0.9, 0.6, 0.3, 1))(nt)
+    diffuse = shader_node('ShaderNodeBsdfDiffuse', Color=(0.2, 0.5, 0.8, 1))(nt)
+    mix = nt.nodes.new('ShaderNodeMixShader')
+    mix.inputs['Fac'].default_value = 0.3
+    nt.links.new(clear.outputs[0], mix.inputs[1])
+    nt.links.new(diffuse.outputs[0], mix.inputs[2])
+    return mix
 
 
 def coat_normal_shader(nt):

@@ -203,6 +203,9 @@ NB_MODULE(_core, m) {
         .def("occlusion_done",
              [](PyPathTracer& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
              NoGil())
+        .def("shadow_hits_done",
+             [](PyPathTracer& t, In<int32_t> prim) { return t.wf().shadow_hits_done(prim.data(), int(prim.size())); },
+             NoGil())
         .def("stop", [](PyPathTracer& t) { t.tracer->stop(); })
         // Independent samples have no generations: the driver's outer loop ends at once.
         .def("advance", [](PyPathTracer&) { return 0; })

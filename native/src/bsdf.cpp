@@ -387,7 +387,7 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             break;
         case Model::Transparent:
             // Straight on: the ray continues as if the surface were not there.
-            out = {-wo_world_, c.weight / p_lobe, p_lobe, true};
+            out = {-wo_world_, c.weight / p_lobe, p_lobe, true, true};
             return true;
         case Model::Reflection:
             if (c.delta) {

@@ -17,6 +17,7 @@ struct BsdfSample {
     Vec3 weight;   // f * |cos| / pdf
     float pdf = 0; // solid-angle pdf (the discrete probability for a delta lobe)
     bool delta = false;
+    bool pass_through = false;  // a transparent lobe: the ray goes on as if nothing were there
 };
 
 class Bsdf {

@@ -269,7 +269,7 @@ float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, 
 }
 
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf) {
+                             bool camera_ray, bool escaped, float bsdf_pdf, float mis_offset) {
     Vec3 total(0.f);
     int visibility = camera_ray ? kLampVisibleCamera : kLampVisibleBounces;
     for (size_t i = 0; i < scene.lamps.size(); ++i) {
@@ -291,7 +291,8 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
         if (is_black(le)) continue;
         float weight = 1.f;
         if (bsdf_pdf > 0.f) {
-            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o, d, t);
+            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o - d * mis_offset, d,
+                                                                      t + mis_offset);
             weight = power_heuristic(bsdf_pdf, light_pdf);
         }
         total += le * weight;

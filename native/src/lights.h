@@ -33,8 +33,10 @@ float environment_light_pdf(const Scene& scene, const Vec3& wi);
 // lamps). camera_ray selects the camera visibility flag. Each lamp's radiance is weighted
 // by the power heuristic against light sampling unless bsdf_pdf is 0 (a delta bounce or a
 // camera ray). escaped: the ray left the scene, so a sun can be seen.
+// mis_offset: how far before o the ray last scattered (it came straight through transparent
+// surfaces since), where the light pdf for MIS is taken.
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf);
+                             bool camera_ray, bool escaped, float bsdf_pdf, float mis_offset = 0.f);
 
 inline float power_heuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;

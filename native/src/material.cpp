@@ -94,6 +94,7 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     program.prune(roots);
 
     Material m;
+    for (const LobeDesc& d : desc.lobes) m.transmits |= d.kind == LobeKind::Transparent;
     if (!program.is_constant(desc.emission, 3))
         throw std::invalid_argument(owner + ": the emission varies over the surface");
     Vec3 e = load3(program.registers.data() + desc.emission);
@@ -120,7 +121,9 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
         if (!make_lobe(d, program.registers.data(), l)) continue;  // model only what is needed
         lobes.push_back(l);
         m.has_smooth_lobe |= is_smooth(l);
+        if (l.kind == LobeKind::Transparent) m.transparency += l.color;
     }
+    m.transmits = !is_black(m.transparency);
     m.num_lobes = int(lobes.size()) - m.first_lobe;
     return m;
 }
@@ -164,6 +167,20 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     }
     if (m.tangent >= 0) tangent = load3(regs + m.tangent);
     return count;
+}
+
+Vec3 shadow_transmittance(const Scene& scene, const SurfaceHit& hit, const Vec3& d, float* regs,
+                          Lobe* lobes) {
+    const Material& m = scene.materials[scene.material_ids[hit.triangle]];
+    if (!m.transmits) return Vec3(0.f);
+    if (!m.per_hit) return m.transparency;
+    ShadingPoint sp = make_shading_point(scene, hit, d, 0, m.program.reads_offsets());
+    Vec3 normal = hit.ns, tangent(0.f);
+    int n = evaluate_material(m, sp, regs, lobes, normal, tangent);
+    Vec3 t(0.f);
+    for (int i = 0; i < n; ++i)
+        if (lobes[i].kind == LobeKind::Transparent) t += lobes[i].color;
+    return t;
 }
 
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& d,

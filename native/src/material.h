@@ -47,6 +47,10 @@ struct Material {
     ShadingProgram program;
     std::vector<LobeDesc> hit_lobes;
     int normal = -1, tangent = -1;
+    // Shadow rays pass a surface with transparent lobes (Transparent BSDF, Principled Alpha),
+    // keeping their colour: `transparency` for a constant material, per hit otherwise.
+    bool transmits = false;
+    Vec3 transparency{0.f, 0.f, 0.f};
 };
 
 // Validates and folds `desc`; constant lobes are appended to `lobes`. Throws
@@ -61,6 +65,12 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& out);
 // anisotropy tangent, when the material links one (it is left as it is otherwise).
 int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lobe* out,
                       Vec3& normal, Vec3& tangent);
+
+// What a shadow ray along d keeps when it passes the surface at hit: the sum of the hit
+// material's transparent lobes (0: opaque). regs and lobes are scratch space, as for
+// evaluate_material.
+Vec3 shadow_transmittance(const Scene& scene, const SurfaceHit& hit, const Vec3& d, float* regs,
+                          Lobe* lobes);
 
 // The shading point of a hit; `offsets` adds the bump offsets.
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& d,

@@ -201,6 +201,9 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def("occlusion_done",
              [](PyMlt& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
              NoGil())
+        .def("shadow_hits_done",
+             [](PyMlt& t, In<int32_t> prim) { return t.wf().shadow_hits_done(prim.data(), int(prim.size())); },
+             NoGil())
         .def("advance", [](PyMlt& t) { return t.mlt->advance(); }, NoGil())
         .def("stop", [](PyMlt& t) { t.mlt->stop(); })
         .def_prop_ro("ray_origins", [](PyMlt& t) { return rows3(t.wf().ray_origins(), t.wf().capacity()); },

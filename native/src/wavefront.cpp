@@ -16,7 +16,7 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
     : scene_(scene), capacity_(capacity), source_(source), paths_(capacity),
       ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_slot_(capacity),
       shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)), shadow_t_(capacity),
-      shadow_slot_(capacity), shadow_value_(capacity) {
+      shadow_slot_(capacity), shadow_value_(capacity), shadow_passed_(capacity) {
     finished_.reserve(capacity);
     size_t registers = 0;
     for (const Material& m : scene.materials) registers = std::max(registers, m.program.registers.size());
@@ -39,6 +39,7 @@ bool Wavefront::begin_path(int slot) {
     ps.radiance = Vec3(0.f);
     ps.depth = 0;
     ps.bsdf_pdf = 0.f;
+    ps.mis_offset = 0.f;
     ps.ray_flag = kWorldVisibleCamera;
     const Camera& cam = scene_.camera;
     float lens_u = 0.5f, lens_v = 0.5f;
@@ -94,7 +95,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     if (scene_.has_lamps())
         ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
-                                                         tri < 0, ps.bsdf_pdf);
+                                                         tri < 0, ps.bsdf_pdf, ps.mis_offset);
     if (tri < 0) {
         const Environment& env = scene_.environment;
         if (env.visible(ps.ray_flag)) {
@@ -110,7 +111,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     if (!is_black(mat.emission)) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
-            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t, hit.ng));
+            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t + ps.mis_offset, hit.ng));
         ps.radiance += ps.beta * mat.emission * w;
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
@@ -166,6 +167,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                     shadow_t_[j] = tfar;
                     shadow_slot_[j] = slot;
                     shadow_value_[j] = value;
+                    shadow_passed_[j] = 0;
                 }
             }
         }
@@ -184,7 +186,12 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         }
         ps.beta = ps.beta / q;
     }
-    ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
+    if (bs.pass_through) {
+        ps.mis_offset += hit.t;  // the light pdf stays the last scattering point's
+    } else {
+        ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
+        ps.mis_offset = 0.f;
+    }
     ps.depth += 1;
     ps.ray_flag = kWorldVisibleBounce;
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
@@ -208,6 +215,41 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
         shade(slot, prim[i], o, d);
     }
     return num_shadow_;
+}
+
+int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
+    int count = std::min(m, num_shadow_);
+    stats_.shadow_rays += uint64_t(count);
+    int kept = 0;  // compacted in place: ray j writes to index <= j
+    for (int j = 0; j < count; ++j) {
+        int slot = shadow_slot_[j];
+        if (prim[j] < 0) {
+            paths_[slot].radiance += shadow_value_[j];
+            continue;
+        }
+        if (shadow_passed_[j] >= scene_.max_bounces) continue;  // opaque past the limit
+        Vec3 o = load3(&shadow_o_[3 * size_t(j)]), d = load3(&shadow_d_[3 * size_t(j)]);
+        SurfaceHit hit = reconstruct_hit(scene_, prim[j], o, d);
+        Vec3 value = shadow_value_[j] * shadow_transmittance(scene_, hit, d, registers_.data(), hit_lobes_);
+        if (is_black(value)) continue;
+        Vec3 origin = offset_ray_origin(hit.p, dot(d, hit.ng) > 0.f ? hit.ng : -hit.ng);
+        float tfar = shadow_t_[j] - dot(origin - o, d);
+        if (!(tfar > 0.f)) {
+            paths_[slot].radiance += value;
+            continue;
+        }
+        float* so = &shadow_o_[3 * size_t(kept)];
+        float* sd = &shadow_d_[3 * size_t(kept)];
+        so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
+        sd[0] = d.x; sd[1] = d.y; sd[2] = d.z;
+        shadow_t_[kept] = tfar;
+        shadow_slot_[kept] = slot;
+        shadow_value_[kept] = value;
+        shadow_passed_[kept] = shadow_passed_[j] + 1;
+        ++kept;
+    }
+    num_shadow_ = kept;
+    return kept;
 }
 
 int Wavefront::occlusion_done(const int32_t* occluded, int m) {

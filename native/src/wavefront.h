@@ -59,6 +59,12 @@ class Wavefront {
     int start(const int32_t* order);
     int intersect_done(const int32_t* prim, int n);
     int occlusion_done(const int32_t* occluded, int m);
+    // Transparent shadows, instead of one occlusion query: the closest hit of each shadow
+    // ray (-1: none before its end). A ray that reached its end delivers its light; one that
+    // hit a surface with transparent lobes goes on past it, tinted, up to max_bounces
+    // surfaces; the others are blocked. Returns the shadow rays left, to intersect again
+    // until none are (then occlusion_done with none).
+    int shadow_hits_done(const int32_t* prim, int m);
 
     int capacity() const { return capacity_; }
     int active_rays() const { return num_rays_; }
@@ -77,6 +83,9 @@ class Wavefront {
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
         int ray_flag = 0;     // which world visibility flag the current ray tests
+        // The distance the ray has come straight through transparent surfaces since it
+        // scattered: the light pdf for MIS is that of the scattering point.
+        float mis_offset = 0;
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
@@ -95,6 +104,7 @@ class Wavefront {
     std::vector<float> shadow_o_, shadow_d_, shadow_t_;
     std::vector<int32_t> shadow_slot_;
     std::vector<Vec3> shadow_value_;
+    std::vector<int32_t> shadow_passed_;   // transparent surfaces each shadow ray passed
     int num_shadow_ = 0;
     std::vector<int32_t> finished_, restart_;  // paths that ended this step
     std::vector<float> registers_;             // a per-hit material's register file

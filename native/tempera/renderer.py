@@ -182,6 +182,10 @@ class Renderer:
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
         self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
+        # Shadow rays pass transparent surfaces (Transparent BSDF, Principled Alpha) by
+        # closest-hit queries; a scene without any keeps the one occlusion query per ray.
+        self._transparent_shadows = any(lobe.kind == 'transparent' for m in data.materials
+                                        for lobe in m.lobes)
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
@@ -232,7 +236,13 @@ class Renderer:
             prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
             with lock:
                 m = worker.intersect_done(prim)
-            if m:
+            if m and self._transparent_shadows:
+                while m:
+                    hits = embree.run(so[:m], sd[:m], dists=st[:m].copy()).astype(np.int32, copy=False)
+                    with lock:
+                        m = worker.shadow_hits_done(hits)
+                occluded = no_occlusion
+            elif m:
                 occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
                 occluded = occluded.astype(np.int32, copy=False)
             else:
