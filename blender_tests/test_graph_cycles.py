@@ -484,3 +484,54 @@ def test_issue_target_scene(tmp_path):
     assert data.warnings == [], data.warnings
     assert np.all(np.sqrt(c_se ** 2 + t_se ** 2) < 0.004 * c_mean), report
     assert np.all(np.abs(t_mean / c_mean - 1) < 0.01), report
+
+
+def tilted_normal_map_material():
+    """A constant, strongly tilted tangent-space normal: its shading follows the tangents."""
+    mat, t = new_material("Tilted normal map")
+    rgb = t.nodes.new('ShaderNodeRGB')
+    rgb.outputs[0].default_value = (0.95, 0.25, 0.6, 1)
+    nmap = t.nodes.new('ShaderNodeNormalMap')
+    link(t, rgb.outputs[0], nmap.inputs['Color'])
+    glossy = t.nodes.new('ShaderNodeBsdfGlossy')
+    glossy.distribution = 'GGX'
+    glossy.inputs['Roughness'].default_value = 0.3
+    link(t, nmap.outputs[0], glossy.inputs['Normal'])
+    link(t, glossy.outputs[0], output(t))
+    return mat
+
+
+def test_normal_map_uses_blenders_tangents():
+    """Tangent space from Blender's own MikkTSpace tangents (interpolated per corner, as in
+    Cycles) on a coarse smooth sphere, and on a mirrored instance of it, compared with
+    Cycles pixel by pixel (the excess error over the noise); the per-triangle UV tangent,
+    as the negative control, is far off on the same scene."""
+    from cycles_reference import Z_LIMIT, compare as compare_pixels, cycles_reference, prepare
+    from tempera.renderer import Renderer, RenderSettings
+    sc = build_scene(tilted_normal_map_material)
+    sphere = sc.objects["Sphere"]
+    sphere.scale = (1.4, 1.4, 1.4)
+    sphere.location = (0.5, 0.3, 0.8)
+    bpy.context.view_layer.objects.active = sphere
+    bpy.ops.object.mode_set(mode='EDIT')
+    bpy.ops.mesh.select_all(action='SELECT')
+    bpy.ops.mesh.decimate(ratio=0.15)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    mirror = sphere.copy()
+    mirror.scale = (-0.7, 0.7, 0.7)
+    mirror.location = (-1.0, -0.8, 0.45)
+    sc.collection.objects.link(mirror)
+    prepare(sc, 2 * RES, 2 * RES, max_bounces=3)
+    ref, ref_var = cycles_reference(sc, CYCLES_SPP)
+    data = export_for_render(sc)
+    assert data.warnings == [], data.warnings
+    assert data.corner_tangents is not None
+    results = []
+    for tangents in (data.corner_tangents, None):
+        data.corner_tangents = tangents
+        snap = Renderer(data, RenderSettings(spp=TEMPERA_SPP, seed=11)).run()
+        results.append(compare_pixels(snap.image[..., :3], snap.variance, ref[..., :3], ref_var))
+    print("MikkTSpace: excess-error z", round(results[0].excess_error_z, 2),
+          "per-triangle:", round(results[1].excess_error_z, 2))
+    assert abs(results[0].excess_error_z) < Z_LIMIT
+    assert results[1].excess_error_z > 2 * Z_LIMIT

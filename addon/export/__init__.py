@@ -37,7 +37,8 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
     materials = MaterialTable()
-    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
+    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes(),
+                                 tangents=_uses_tangent_normal_maps())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
 
@@ -76,6 +77,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         uvs=arrays['uvs'],
         texture_coords=arrays['texture_coords'],
         corner_colors=arrays['corner_colors'],
+        corner_tangents=arrays['corner_tangents'],
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
         objects=arrays['objects'],
@@ -96,6 +98,16 @@ def _uses_color_attributes() -> bool:
     trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
     trees += list(bpy.data.node_groups)
     return any(node.type in ('VERTEX_COLOR', 'ATTRIBUTE') for tree in trees for node in tree.nodes)
+
+
+def _uses_tangent_normal_maps() -> bool:
+    """Whether some material or node group has a tangent-space Normal Map node: then the
+    meshes' MikkTSpace tangents are computed and read."""
+    import bpy
+    trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
+    trees += list(bpy.data.node_groups)
+    return any(node.type == 'NORMAL_MAP' and node.space == 'TANGENT'
+               for tree in trees for node in tree.nodes)
 
 
 def _instance_name(inst) -> str:

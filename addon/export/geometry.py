@@ -35,15 +35,18 @@ class MeshArrays:
     # (V, 3): the undeformed positions Generated reads (Cycles' orco), when a deforming
     # modifier or shape key moved the vertices; None: the positions themselves.
     orco: np.ndarray | None = None
+    # (T, 3, 4) float32: Blender's MikkTSpace tangent and bitangent sign per corner.
+    tangents: np.ndarray | None = None
 
     @property
     def num_triangles(self) -> int:
         return len(self.triangles)
 
 
-def read_mesh(mesh, colors: bool = False) -> MeshArrays:
+def read_mesh(mesh, colors: bool = False, tangents: bool = False) -> MeshArrays:
     """Copy a mesh's triangles out of Blender through the foreach_get fast paths; with
-    `colors`, also its render colour attribute per corner."""
+    `colors`, also its render colour attribute per corner, with `tangents` its MikkTSpace
+    tangents (when it has UVs and Blender can compute them)."""
     if len(mesh.vertices) == 0:  # a mesh without vertices has no 'position' attribute either
         return MeshArrays(positions=np.zeros((0, 3), np.float32),
                           triangles=np.zeros((0, 3), np.int32),
@@ -92,7 +95,25 @@ def read_mesh(mesh, colors: bool = False) -> MeshArrays:
         used_slots=np.unique(slots),
         texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
         colors=_corner_colors(mesh, corners, corner_vert) if colors else None,
+        tangents=_corner_tangents(mesh, layer, corners) if tangents and layer is not None else None,
     )
+
+
+def _corner_tangents(mesh, layer, corners):
+    """Blender's own MikkTSpace tangents of the render UV map (those Cycles uses), with the
+    bitangent sign, per triangle corner; None when Blender cannot compute them (n-gons)."""
+    try:
+        mesh.calc_tangents(uvmap=layer.name)
+    except RuntimeError:
+        return None
+    n = len(mesh.loops)
+    tangent = np.empty(n * 3, np.float32)
+    sign = np.empty(n, np.float32)
+    mesh.loops.foreach_get('tangent', tangent)
+    mesh.loops.foreach_get('bitangent_sign', sign)
+    mesh.free_tangents()
+    values = np.concatenate([tangent.reshape(-1, 3), sign[:, None]], axis=1)
+    return values[corners].reshape(-1, 3, 4)
 
 
 def _corner_colors(mesh, corners, corner_vert):
@@ -161,10 +182,11 @@ RAY_VISIBILITY = ('visible_camera', 'visible_diffuse', 'visible_glossy',
 
 
 class GeometryCollector:
-    def __init__(self, materials, log, colors=False):
+    def __init__(self, materials, log, colors=False, tangents=False):
         self.materials = materials    # MaterialTable
         self.log = log
         self.colors = colors          # read the render colour attributes (a material uses them)
+        self.tangents = tangents      # read MikkTSpace tangents (a tangent-space normal map)
         self._meshes = {}             # mesh pointer -> MeshArrays
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
@@ -178,7 +200,10 @@ class GeometryCollector:
         key = mesh.as_pointer()
         arrays = self._meshes.get(key)
         if arrays is None:
-            arrays = self._meshes[key] = read_mesh(mesh, self.colors)
+            arrays = self._meshes[key] = read_mesh(mesh, self.colors, self.tangents)
+            if self.tangents and arrays.uvs is not None and arrays.tangents is None:
+                self.log.add(f"object '{ob.name}': Blender cannot compute MikkTSpace tangents for "
+                             f"its n-gons; tangent-space normal maps use a per-triangle UV tangent")
             _undeformed(ob, arrays)
             self._instances[key] = []
         if arrays.num_triangles == 0:
@@ -230,6 +255,8 @@ class GeometryCollector:
             'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
             'corner_colors': (np.zeros((num_t, 3, 4), np.float32)
                               if any(m.colors is not None for m, _ in groups) else None),
+            'corner_tangents': (np.zeros((num_t, 3, 4), np.float32)
+                                if any(m.tangents is not None for m, _ in groups) else None),
             'objects': [],
             'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
             'instance_info': [] if instance_info else None,
@@ -318,6 +345,15 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
     colors = None if out['corner_colors'] is None else out['corner_colors'][t0:t0 + k * nt].reshape(k, nt, 3, 4)
     if colors is not None and mesh.colors is not None:
         colors[:] = mesh.colors
+    tangents = (None if out['corner_tangents'] is None
+                else out['corner_tangents'][t0:t0 + k * nt].reshape(k, nt, 3, 4))
+    if tangents is not None and mesh.tangents is not None:
+        # A tangent is a direction on the surface: it goes by the matrix itself. A mirror
+        # turns the bitangent's handedness around.
+        t = np.matmul(mesh.tangents[..., :3].reshape(-1, 3), linear.astype(np.float32).transpose(0, 2, 1))
+        t /= np.maximum(np.sqrt(np.einsum('kni,kni->kn', t, t)), 1e-30)[:, :, None]
+        tangents[..., :3] = t.reshape(k, nt, 3, 3)
+        tangents[..., 3] = mesh.tangents[None, ..., 3] * np.sign(det)[:, None, None]
 
     # A mirroring matrix turns the winding around; swapping two corners restores it, so the
     # geometric normal (v1 - v0) x (v2 - v0) keeps pointing to the same side as in Blender.
@@ -330,6 +366,8 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
             uvs[mirrored] = uvs[mirrored][:, :, swap]
         if colors is not None:
             colors[mirrored] = colors[mirrored][:, :, swap]
+        if tangents is not None:
+            tangents[mirrored] = tangents[mirrored][:, :, swap]
 
     luts = np.stack([inst.material_lut for inst in batch])     # same length: same mesh
     out['material_ids'][t0:t0 + k * nt] = luts[:, mesh.slots].reshape(-1)

@@ -41,19 +41,19 @@ struct PyScene {
     In<int32_t> triangles, material_ids;
     In<float> uvs, texture_coords;
     In<int32_t> triangle_instance;
-    In<float> instance_info, corner_colors;
+    In<float> instance_info, corner_colors, corner_tangents;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> uvs_, In<float> texture_coords_,
             In<int32_t> triangle_instance_, In<float> instance_info_, In<float> corner_colors_,
-            std::vector<MaterialDesc> materials,
+            In<float> corner_tangents_, std::vector<MaterialDesc> materials,
             In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
             nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
             bool splat_filter)
         : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
           material_ids(material_ids_), uvs(uvs_), texture_coords(texture_coords_),
           triangle_instance(triangle_instance_), instance_info(instance_info_),
-          corner_colors(corner_colors_) {
+          corner_colors(corner_colors_), corner_tangents(corner_tangents_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
@@ -62,6 +62,7 @@ struct PyScene {
         if (texture_coords.size() != 0)
             require_size(texture_coords, 2 * positions.size(), "texture_coords");
         if (corner_colors.size() != 0) require_size(corner_colors, 12 * T, "corner_colors");
+        if (corner_tangents.size() != 0) require_size(corner_tangents, 12 * T, "corner_tangents");
         if (instance_info.size() % kInstanceInfoWidth)
             throw std::invalid_argument("instance_info has the wrong row size");
         if (instance_info.size() != 0) {
@@ -92,6 +93,7 @@ struct PyScene {
         scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.texture_coords = texture_coords.size() ? texture_coords.data() : nullptr;
         scene.corner_colors = corner_colors.size() ? corner_colors.data() : nullptr;
+        scene.corner_tangents = corner_tangents.size() ? corner_tangents.data() : nullptr;
         if (instance_info.size()) {
             scene.instance_info = instance_info.data();
             scene.triangle_instance = triangle_instance.data();
@@ -179,11 +181,12 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>,
-                      In<int32_t>, In<float>, In<float>, std::vector<MaterialDesc>,
+                      In<int32_t>, In<float>, In<float>, In<float>, std::vector<MaterialDesc>,
                       In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("uvs"), nb::arg("texture_coords"), nb::arg("triangle_instance"),
-             nb::arg("instance_info"), nb::arg("corner_colors"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("instance_info"), nb::arg("corner_colors"), nb::arg("corner_tangents"),
+             nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)

@@ -223,11 +223,22 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
         sp.b1 = hit.b1;
         sp.b2 = hit.b2;
     }
-    // The UV tangent frame (per triangle; Cycles interpolates MikkTSpace tangents instead).
-    Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
-    float t_len = length(t);
-    sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
-    sp.uv_sign = dot(cross(sp.ns, sp.uv_tangent), dpdv_uv) < 0.f ? -1.f : 1.f;
+    if (scene.corner_tangents) {
+        // Blender's MikkTSpace tangents, interpolated as Cycles interpolates them (and not
+        // made orthogonal to the normal: Cycles' normal map uses them as they are).
+        const float* c = scene.corner_tangents + 12 * size_t(hit.triangle);
+        float b0 = 1.f - hit.b1 - hit.b2;
+        Vec3 t = load3(c) * b0 + load3(c + 4) * hit.b1 + load3(c + 8) * hit.b2;
+        float t_len = length(t);
+        sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
+        sp.uv_sign = c[3] < 0.f ? -1.f : 1.f;
+    } else {
+        // A per-triangle tangent from the UVs.
+        Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
+        float t_len = length(t);
+        sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
+        sp.uv_sign = dot(cross(sp.ns, sp.uv_tangent), dpdv_uv) < 0.f ? -1.f : 1.f;
+    }
     if (offsets) {
         // Two steps in the tangent plane of a tenth of a pixel's footprint at a camera hit
         // (Cycles' ray differential there, times the Bump node's default Filter Width 0.1),

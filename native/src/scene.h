@@ -55,6 +55,9 @@ struct Scene {
     // 12 floats per triangle (RGBA per corner) of the render colour attribute, or none:
     // exported only when some material has a Color Attribute node.
     const float* corner_colors = nullptr;
+    // (T, 3, 4): Blender's MikkTSpace tangent (world space) and bitangent sign per corner,
+    // for tangent-space normal maps; null: a per-triangle tangent from the UVs.
+    const float* corner_tangents = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;

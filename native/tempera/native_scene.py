@@ -127,13 +127,15 @@ class NativeScene:
                               if has_info else np.zeros(0, np.float32))
         self.corner_colors = (np.zeros(0, np.float32) if data.corner_colors is None
                               else np.ascontiguousarray(data.corner_colors, np.float32).reshape(-1))
+        self.corner_tangents = (np.zeros(0, np.float32) if data.corner_tangents is None
+                                else np.ascontiguousarray(data.corner_tangents, np.float32).reshape(-1))
         self.texture_coords = (np.zeros(0, np.float32) if data.texture_coords is None
                                else np.ascontiguousarray(data.texture_coords, np.float32).reshape(-1))
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, uvs=uvs, texture_coords=self.texture_coords,
             triangle_instance=self.triangle_instance, instance_info=self.instance_info,
-            corner_colors=self.corner_colors,
+            corner_colors=self.corner_colors, corner_tangents=self.corner_tangents,
             materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), world=world_record(data.world),

@@ -157,6 +157,9 @@ class SceneData:
     # (T, 3, 4) float32: the render colour attribute per corner, only when a material has a
     # Color Attribute node.
     corner_colors: np.ndarray | None = None
+    # (T, 3, 4) float32: Blender's MikkTSpace tangent (world space xyz) and bitangent sign
+    # per corner, only when a material has a tangent-space Normal Map and the meshes allow.
+    corner_tangents: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -206,6 +209,10 @@ class SceneData:
             self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
             if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
                 raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents, np.float32).reshape(-1, 3, 4)
+            if len(self.corner_tangents) != T or not np.isfinite(self.corner_tangents).all():
+                raise SceneError("corner_tangents need one finite (3, 4) entry per triangle")
         if (self.instance_info is None) != (self.triangle_instance is None):
             raise SceneError("instance_info and triangle_instance go together")
         if self.instance_info is not None:
@@ -292,3 +299,5 @@ class SceneData:
             self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
         if self.corner_colors is not None:
             self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents[keep])
