@@ -93,9 +93,22 @@ def image_texture(image, owner: str, log):
         texels = pixels.copy()
         if associated:
             texels[..., :3] *= texels[..., 3:4]
-        texture = _core.ImageTexture(texels, associated_alpha=associated)
+        data_bytes = _data_bytes(image, texels)
+        texture = _core.ImageTexture(texels if data_bytes is None else data_bytes,
+                                     associated_alpha=associated)
     _textures[key] = (pixels, texture)
     return texture
+
+
+def _data_bytes(image, texels):
+    """An 8-bit Non-Color image (a normal or roughness map) as its bytes, which hold its
+    values exactly (as Cycles keeps it); None for any other image."""
+    if image.is_float or image.colorspace_settings.name != "Non-Color":
+        return None
+    data = np.rint(np.clip(texels, 0.0, 1.0) * 255.0).astype(np.uint8)
+    if np.abs(data / np.float32(255.0) - texels).max() > 1e-6:
+        return None
+    return np.ascontiguousarray(data)
 
 
 def _kept_as_srgb_bytes(image) -> bool:
@@ -104,7 +117,7 @@ def _kept_as_srgb_bytes(image) -> bool:
 
 def _srgb_bytes(pixels: np.ndarray, associated: bool, premultiplied: bool) -> np.ndarray:
     """The 8-bit file's bytes again (the linear values round-trip exactly), premultiplied
-    the way Cycles premultiplies them, scaled to 0-1."""
+    the way Cycles premultiplies them: (H, W, 4) uint8, which the texture keeps as bytes."""
     alpha = np.rint(np.clip(pixels[..., 3:4], 0.0, 1.0) * 255.0).astype(np.int32)
     stored = pixels[..., :3]
     if premultiplied:                      # load_image divided by alpha where it could
@@ -113,7 +126,7 @@ def _srgb_bytes(pixels: np.ndarray, associated: bool, premultiplied: bool) -> np
     rgb = np.rint(np.clip(linear_to_srgb(stored), 0.0, 1.0) * 255.0).astype(np.int32)
     if associated and not premultiplied:
         rgb = rgb * alpha // 255          # integer truncation, as Cycles' byte images
-    return (np.concatenate([rgb, alpha], axis=-1) / np.float32(255.0)).astype(np.float32)
+    return np.ascontiguousarray(np.concatenate([rgb, alpha], axis=-1).astype(np.uint8))
 
 
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:

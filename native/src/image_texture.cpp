@@ -58,12 +58,32 @@ ImageTexture::ImageTexture(const float* texels, int width, int height, bool asso
     for (float t : base.texels)
         if (!std::isfinite(t)) throw std::invalid_argument("an image texture has NaN or Inf pixels");
     levels_.push_back(std::move(base));
+    if (mipmaps) build_mipmaps();
+}
+
+ImageTexture::ImageTexture(const uint8_t* texels, int width, int height, bool associated_alpha,
+                           bool srgb_encoded, bool mipmaps)
+    : associated_alpha_(associated_alpha), srgb_encoded_(srgb_encoded) {
+    if (width <= 0 || height <= 0) throw std::invalid_argument("an image texture needs pixels");
+    Level base{width, height, {}, std::vector<uint8_t>(texels, texels + size_t(width) * height * 4)};
+    levels_.push_back(std::move(base));
+    if (mipmaps) build_mipmaps();
+}
+
+void ImageTexture::build_mipmaps() {
     // Each level box-filters 2 x 2 texels of the one before; an odd side repeats its last
-    // texel, a small bias at the far edge of odd-sized levels.
-    while (mipmaps && (levels_.back().width > 1 || levels_.back().height > 1)) {
+    // texel, a small bias at the far edge of odd-sized levels. Byte levels are filtered in
+    // float from the exact level above and rounded once, so the error does not add up.
+    const bool bytes = !levels_[0].bytes.empty();
+    std::vector<float> exact, next;
+    if (bytes) exact.assign(levels_[0].bytes.begin(), levels_[0].bytes.end());
+    while (levels_.back().width > 1 || levels_.back().height > 1) {
         const Level& fine = levels_.back();
-        Level coarse{std::max(1, (fine.width + 1) / 2), std::max(1, (fine.height + 1) / 2), {}};
-        coarse.texels.resize(size_t(coarse.width) * coarse.height * 4);
+        const float* src = bytes ? exact.data() : fine.texels.data();
+        Level coarse{std::max(1, (fine.width + 1) / 2), std::max(1, (fine.height + 1) / 2), {}, {}};
+        size_t n = size_t(coarse.width) * coarse.height * 4;
+        std::vector<float>& dst = bytes ? next : coarse.texels;
+        dst.resize(n);
         for (int y = 0; y < coarse.height; ++y)
             for (int x = 0; x < coarse.width; ++x)
                 for (int c = 0; c < 4; ++c) {
@@ -72,17 +92,23 @@ ImageTexture::ImageTexture(const float* texels, int width, int height, bool asso
                         for (int dx = 0; dx < 2; ++dx) {
                             int fx = std::min(2 * x + dx, fine.width - 1);
                             int fy = std::min(2 * y + dy, fine.height - 1);
-                            sum += fine.texels[(size_t(fy) * fine.width + fx) * 4 + c];
+                            sum += src[(size_t(fy) * fine.width + fx) * 4 + c];
                         }
-                    coarse.texels[(size_t(y) * coarse.width + x) * 4 + c] = 0.25f * sum;
+                    dst[(size_t(y) * coarse.width + x) * 4 + c] = 0.25f * sum;
                 }
+        if (bytes) {
+            coarse.bytes.resize(n);
+            for (size_t k = 0; k < n; ++k) coarse.bytes[k] = uint8_t(std::lround(next[k]));
+            exact.swap(next);
+        }
         levels_.push_back(std::move(coarse));
     }
 }
 
 size_t ImageTexture::memory_bytes() const {
     size_t bytes = sizeof(*this);
-    for (const Level& level : levels_) bytes += level.texels.capacity() * sizeof(float);
+    for (const Level& level : levels_)
+        bytes += level.texels.capacity() * sizeof(float) + level.bytes.capacity();
     return bytes;
 }
 
@@ -133,7 +159,13 @@ Rgba ImageTexture::sample(const Level& level, float u, float v, Interpolation in
                 if (x < 0 || y < 0 || x >= w || y >= h) return Rgba{};
                 break;
         }
-        const float* t = &level.texels[(size_t(y) * w + x) * 4];
+        size_t k = (size_t(y) * w + x) * 4;
+        if (!level.bytes.empty()) {
+            constexpr float kInv255 = 1.f / 255.f;
+            const uint8_t* t = &level.bytes[k];
+            return {t[0] * kInv255, t[1] * kInv255, t[2] * kInv255, t[3] * kInv255};
+        }
+        const float* t = &level.texels[k];
         return {t[0], t[1], t[2], t[3]};
     };
     int ix, iy;

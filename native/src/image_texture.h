@@ -2,11 +2,11 @@
 // B-spline conventions, and a mipmapped lookup whose value changes smoothly with its footprint.
 //
 // Texel (x, y) covers [x, x+1) x [y, y+1) in pixel units, row 0 is v = 0 (Blender's bottom
-// row), and u = x / width. Storage is float32 RGBA: 16 bytes a texel, plus a third for the
-// mipmaps (a 4096^2 image: 268 MB, 358 MB with mipmaps). Float because the lookups must
-// equal Cycles': half floats (11 significant bits) would move float images by up to 5e-4
-// and cost a conversion per fetch. 8-bit sRGB images could be kept as bytes, as Cycles
-// keeps them (4 bytes a texel); that is not done yet.
+// row), and u = x / width. Float images are stored as float32 RGBA: 16 bytes a texel, plus
+// a third for the mipmaps (a 4096^2 image: 268 MB, 358 MB with mipmaps); float because the
+// lookups must equal Cycles': half floats (11 significant bits) would move float images by
+// up to 5e-4 and cost a conversion per fetch. 8-bit sRGB images are kept as bytes, as
+// Cycles keeps them: 4 bytes a texel, their mipmaps bytes too (rounded box filters).
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -31,6 +31,10 @@ public:
     //   Cycles does with the 8-bit sRGB images it keeps as bytes.
     ImageTexture(const float* texels, int width, int height, bool associated_alpha,
                  bool srgb_encoded, bool mipmaps);
+    // texels: width x height x 4 bytes, each the value times 255 (an 8-bit image).
+    ImageTexture(const uint8_t* texels, int width, int height, bool associated_alpha,
+                 bool srgb_encoded, bool mipmaps);
+    bool stores_bytes() const { return !levels_[0].bytes.empty(); }
 
     int width() const { return levels_[0].width; }
     int height() const { return levels_[0].height; }
@@ -58,7 +62,9 @@ private:
     struct Level {
         int width, height;
         std::vector<float> texels;   // width * height * 4, row-major, row 0 the bottom
+        std::vector<uint8_t> bytes;  // or these, for an 8-bit image: value = byte / 255
     };
+    void build_mipmaps();
     std::vector<Level> levels_;       // [0] the image, then each half the size, to 1 x 1
     bool associated_alpha_, srgb_encoded_;
 

@@ -75,6 +75,19 @@ void bind_image_texture(nb::module_& m) {
              nb::arg("mipmaps") = true,
              "texels: (H, W, 4) float32, row 0 the bottom row, stored as given: colour "
              "premultiplied if associated_alpha, sRGB-encoded if srgb_encoded, else scene linear.")
+        .def("__init__",
+             [](ImageTexture* self, nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu> texels,
+                bool associated_alpha, bool srgb_encoded, bool mipmaps) {
+                 if (texels.ndim() != 3 || texels.shape(2) != 4)
+                     throw std::invalid_argument("an image texture takes an (H, W, 4) uint8 array");
+                 nb::gil_scoped_release release;
+                 new (self) ImageTexture(texels.data(), int(texels.shape(1)), int(texels.shape(0)),
+                                         associated_alpha, srgb_encoded, mipmaps);
+             },
+             nb::arg("texels"), nb::arg("associated_alpha") = false, nb::arg("srgb_encoded") = false,
+             nb::arg("mipmaps") = true,
+             "texels: (H, W, 4) uint8 (an 8-bit image, value = byte / 255), kept as bytes.")
+        .def_prop_ro("stores_bytes", &ImageTexture::stores_bytes)
         .def_prop_ro("width", &ImageTexture::width)
         .def_prop_ro("height", &ImageTexture::height)
         .def_prop_ro("num_levels", &ImageTexture::num_levels)

@@ -110,3 +110,19 @@ class Program:
         p.tables = list(self.tables)
         p.textures = list(self.textures)
         return p
+
+
+def texture_memory(data) -> dict:
+    """The image textures a scene holds (material programs and the world map), each counted
+    once: {'textures', 'bytes', 'byte_textures'} (byte_textures: those kept as 8-bit)."""
+    seen = {}
+    for m in data.materials:
+        if m.program is not None:
+            for t in m.program.textures:
+                seen[id(t)] = t
+    world = getattr(data, 'world', None)
+    if getattr(world, 'texture', None) is not None:
+        seen[id(world.texture)] = world.texture
+    textures = list(seen.values())
+    return {'textures': len(textures), 'bytes': sum(t.memory_bytes for t in textures),
+            'byte_textures': sum(1 for t in textures if t.stores_bytes)}

@@ -164,3 +164,26 @@ def test_bad_pixels_are_refused():
         _core.ImageTexture(np.zeros((2, 2, 3), np.float32))
     with pytest.raises(ValueError, match="pixels"):
         _core.ImageTexture(np.zeros((0, 2, 4), np.float32))
+
+
+def test_byte_texels_are_their_values_at_a_quarter_of_the_memory():
+    """An 8-bit image kept as bytes looks up exactly what its values as floats give (every
+    interpolation and extension; filtered lookups within the byte mipmaps' rounding), in a
+    quarter of the memory and a little more with mipmaps."""
+    rng = np.random.default_rng(4)
+    data = rng.integers(0, 256, (24, 40, 4), dtype=np.uint8)
+    values = data.astype(np.float32) / 255.0
+    u, v = rng.uniform(-0.3, 1.3, 500).astype(np.float32), rng.uniform(-0.3, 1.3, 500).astype(np.float32)
+    for srgb in (False, True):
+        as_bytes = _core.ImageTexture(data, srgb_encoded=srgb)
+        as_floats = _core.ImageTexture(values, srgb_encoded=srgb)
+        assert as_bytes.stores_bytes and not as_floats.stores_bytes
+        for interpolation, extension in itertools.product(_core.Interpolation.__members__.values(),
+                                                          _core.Extension.__members__.values()):
+            np.testing.assert_allclose(as_bytes.lookup(u, v, interpolation, extension),
+                                       as_floats.lookup(u, v, interpolation, extension), atol=2e-6)
+            np.testing.assert_allclose(
+                as_bytes.lookup_filtered(u, v, 0.2, interpolation, extension),
+                as_floats.lookup_filtered(u, v, 0.2, interpolation, extension), atol=5e-3)
+        ratio = as_bytes.memory_bytes / as_floats.memory_bytes
+        assert 0.24 < ratio < 0.27, ratio
