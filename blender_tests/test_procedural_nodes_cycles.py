@@ -237,3 +237,44 @@ def test_generated_ignores_deforming_modifiers(tmp_path):
     taper.deform_method, taper.factor, taper.deform_axis = 'TAPER', 0.8, 'Z'
     z, report, data = compare_built(sc, tmp_path)
     assert np.all(np.abs(z) < K), report
+
+
+def textured_emission_material(mix_with_diffuse=False):
+    """Emission whose colour is a Checker and whose strength a Gradient: it varies over the
+    surface, for the camera and as a light (next-event estimation and MIS)."""
+    mat, t, tex = texture_material("Textured emission", 'ShaderNodeTexChecker', inputs={
+        'Scale': 3.0, 'Color1': (1.0, 0.6, 0.2, 1), 'Color2': (0.1, 0.3, 1.0, 1)})
+    emission = t.nodes.new('ShaderNodeEmission')
+    gradient = t.nodes.new('ShaderNodeTexGradient')
+    strength = t.nodes.new('ShaderNodeMath')
+    strength.operation = 'MULTIPLY_ADD'
+    strength.inputs[1].default_value = 6.0
+    strength.inputs[2].default_value = 1.0
+    link(t, gradient.outputs['Fac'], strength.inputs[0])
+    link(t, tex.outputs['Color'], emission.inputs['Color'])
+    link(t, strength.outputs[0], emission.inputs['Strength'])
+    shader = emission.outputs[0]
+    if mix_with_diffuse:
+        mix = t.nodes.new('ShaderNodeMixShader')
+        link(t, gradient.outputs['Fac'], mix.inputs['Fac'])
+        link(t, t.nodes.new('ShaderNodeBsdfDiffuse').outputs[0], mix.inputs[1])
+        link(t, shader, mix.inputs[2])
+        shader = mix.outputs[0]
+    link(t, shader, output(t))
+    return mat
+
+
+@pytest.mark.parametrize("mixed", [False, True])
+def test_textured_emission_matches_cycles(tmp_path, mixed):
+    """A textured emitter lighting a diffuse floor under a dim sky (and, mixed, an emission
+    mixed into a diffuse by a varying factor): Cycles' image mean within K standard errors."""
+    import bpy
+    from test_graph_cycles import build_scene
+    sc = build_scene(linear_gradient_material)
+    sc.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.1
+    sphere = sc.objects["Sphere"]
+    sphere.data.materials[0] = textured_emission_material(mixed)
+    z, report, data = compare_built(sc, tmp_path)
+    from tempera.shading import Reg
+    assert any(isinstance(m.emission, Reg) for m in data.materials)
+    assert np.all(np.abs(z) < K), report

@@ -243,7 +243,8 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         float cos_l = std::fabs(dot(out.wi, ng));  // emission is two-sided
         if (!(cos_l > 0.f)) return false;
         out.dist = dl;
-        out.radiance = scene.materials[scene.material_ids[tri]].emission;
+        out.radiance = surface_emission(scene, scene.materials[scene.material_ids[tri]], tri, b1, b2,
+                                        out.wi, 1);
         out.pdf = d2 / (cos_l * scene.emitter_area[e]);
         out.delta = false;
         out.on_triangle = true;

@@ -95,11 +95,15 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
 
     Material m;
     for (const LobeDesc& d : desc.lobes) m.transmits |= d.kind == LobeKind::Transparent;
-    if (!program.is_constant(desc.emission, 3))
-        throw std::invalid_argument(owner + ": the emission varies over the surface");
-    Vec3 e = load3(program.registers.data() + desc.emission);
-    if (!is_finite(e)) throw std::invalid_argument(owner + ": the emission is not finite");
-    m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+    if (!program.is_constant(desc.emission, 3)) {
+        m.emission_per_hit = true;
+        m.emission_reg = desc.emission;
+        m.emission = Vec3(0.f);
+    } else {
+        Vec3 e = load3(program.registers.data() + desc.emission);
+        if (!is_finite(e)) throw std::invalid_argument(owner + ": the emission is not finite");
+        m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+    }
 
     bool constant = desc.normal < 0 && desc.tangent < 0;
     for (const LobeDesc& d : desc.lobes) {
@@ -115,6 +119,7 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
         m.has_smooth_lobe = true;  // decided per hit
         return m;
     }
+    if (m.emission_per_hit) m.program = program;  // the lobes are constant, the emission not
     m.first_lobe = int(lobes.size());
     for (const LobeDesc& d : desc.lobes) {
         Lobe l;
@@ -167,6 +172,48 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     }
     if (m.tangent >= 0) tangent = load3(regs + m.tangent);
     return count;
+}
+
+Vec3 emission_at(const Scene& scene, const Material& m, int tri, float b1, float b2,
+                 const Vec3& d, int depth) {
+    // The surface point as a ray along d would hit it.
+    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    float b0 = 1.f - b1 - b2;
+    SurfaceHit hit;
+    hit.triangle = tri;
+    hit.b1 = b1;
+    hit.b2 = b2;
+    hit.t = 0.f;
+    hit.p = v0 * b0 + v1 * b1 + v2 * b2;
+    Vec3 ng = cross(v1 - v0, v2 - v0);
+    float len = length(ng);
+    hit.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
+    const float* n = scene.normals + 9 * size_t(tri);
+    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
+    float ns_len = length(ns);
+    hit.ns = ns_len > 0.f ? ns / ns_len : hit.ng;
+    // One register file per thread: light samples are drawn where no scratch is at hand.
+    thread_local std::vector<float> regs;
+    const ShadingProgram& program = m.program;
+    regs.assign(program.registers.begin(), program.registers.end());
+    ShadingPoint sp = make_shading_point(scene, hit, d, depth, program.reads_offsets());
+    program.run(sp, regs.data());
+    Vec3 e = load3(regs.data() + m.emission_reg);
+    if (!is_finite(e)) return Vec3(0.f);
+    return {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+}
+
+Vec3 emission_estimate(const Scene& scene, const Material& m, int tri) {
+    if (!m.emission_per_hit) return m.emission;
+    // Seen along the normal: a direction-dependent emission is estimated head on.
+    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    Vec3 d = -normalize(cross(v1 - v0, v2 - v0));
+    if (!is_finite(d)) return Vec3(0.f);
+    constexpr float kPoints[4][2] = {{1.f / 3.f, 1.f / 3.f}, {2.f / 3.f, 1.f / 6.f},
+                                     {1.f / 6.f, 2.f / 3.f}, {1.f / 6.f, 1.f / 6.f}};
+    Vec3 sum(0.f);
+    for (const auto& b : kPoints) sum += emission_at(scene, m, tri, b[0], b[1], d, 1);
+    return sum * 0.25f;
 }
 
 Vec3 shadow_transmittance(const Scene& scene, const SurfaceHit& hit, const Vec3& d, float* regs,

@@ -38,7 +38,7 @@ struct MaterialDesc {
 constexpr int kMaxHitLobes = kMaxComponents;  // per-hit lobes (never more than components)
 
 struct Material {
-    Vec3 emission;       // two-sided radiance
+    Vec3 emission;       // two-sided radiance (when it varies: 0, see emission_per_hit)
     int first_lobe = 0;  // constant lobes in Scene::lobes
     int num_lobes = 0;
     bool has_smooth_lobe = false;  // at least one lobe that next-event estimation can use
@@ -51,6 +51,11 @@ struct Material {
     // keeping their colour: `transparency` for a constant material, per hit otherwise.
     bool transmits = false;
     Vec3 transparency{0.f, 0.f, 0.f};
+    // Emission that varies over the surface (a texture on the colour or strength): the
+    // program's register `emission_reg`, run where a ray hits or a light sample lands.
+    bool emission_per_hit = false;
+    int emission_reg = -1;
+    bool emits() const { return emission_per_hit || !is_black(emission); }
 };
 
 // Validates and folds `desc`; constant lobes are appended to `lobes`. Throws
@@ -65,6 +70,18 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& out);
 // anisotropy tangent, when the material links one (it is left as it is otherwise).
 int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lobe* out,
                       Vec3& normal, Vec3& tangent);
+
+// The emission of triangle tri (of material m) at barycentrics (b1, b2), seen along
+// direction d (towards the surface), by a path after `depth` scatterings.
+Vec3 emission_at(const Scene& scene, const Material& m, int tri, float b1, float b2,
+                 const Vec3& d, int depth);
+inline Vec3 surface_emission(const Scene& scene, const Material& m, int tri, float b1, float b2,
+                             const Vec3& d, int depth) {
+    return m.emission_per_hit ? emission_at(scene, m, tri, b1, b2, d, depth) : m.emission;
+}
+// A triangle's emission for light selection: the constant emission, or the mean of the
+// varying one at four points of the triangle.
+Vec3 emission_estimate(const Scene& scene, const Material& m, int tri);
 
 // What a shadow ray along d keeps when it passes the surface at hit: the sum of the hit
 // material's transparent lobes (0: opaque). regs and lobes are scratch space, as for

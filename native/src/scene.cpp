@@ -67,7 +67,7 @@ void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_r
     triangle_emitter.clear();
     for (int t = 0; t < num_triangles; ++t) {
         const Material& m = materials[material_ids[t]];
-        float lum = luminance(m.emission);
+        float lum = luminance(emission_estimate(*this, m, t));
         if (!(lum > 0.f)) continue;
         Vec3 e1 = vertex(t, 1) - vertex(t, 0), e2 = vertex(t, 2) - vertex(t, 0);
         float area = 0.5f * length(cross(e1, e2));

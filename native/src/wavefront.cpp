@@ -108,11 +108,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         return;
     }
     const Material& mat = scene_.materials[scene_.material_ids[tri]];
-    if (!is_black(mat.emission)) {
+    if (mat.emits()) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
             w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t + ps.mis_offset, hit.ng));
-        ps.radiance += ps.beta * mat.emission * w;
+        ps.radiance += ps.beta * surface_emission(scene_, mat, tri, hit.b1, hit.b2, d, ps.depth) * w;
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
     if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0)) {

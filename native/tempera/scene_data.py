@@ -251,7 +251,8 @@ class SceneData:
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
         for m in self.materials:
-            if any(c < 0 for c in m.emission):
+            # (An emission computed per hit is clamped to 0 there.)
+            if isinstance(m.emission, (tuple, list)) and any(c < 0 for c in m.emission):
                 self.warnings.append(f"material '{m.name}': negative emission is not supported; "
                                      "used 0 there")
             for lobe in m.lobes:

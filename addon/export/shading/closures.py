@@ -8,7 +8,7 @@ the Principled BSDF's coat and sheen layers come before the lobes they cover.
 from dataclasses import dataclass, field, replace
 
 from tempera import Lobe
-from tempera.shading import Reg, is_varying
+from tempera.shading import Reg
 
 from .graph import source, where
 
@@ -66,16 +66,8 @@ class ClosureCompiler:
                                  self._in(node, key, context)))
 
     def _emission(self, node, context, color_key, strength_key):
+        """Colour times strength; either may vary over the surface (evaluated per hit)."""
         color, strength = self._in(node, color_key, context), self._in(node, strength_key, context)
-        for key, value in ((color_key, color), (strength_key, strength)):
-            if is_varying(value):
-                self.warn(f"input '{key}' of {node.bl_label} {where(node, context)} varies over "
-                          f"the surface, which emission does not support yet; used the "
-                          f"socket's typed-in value")
-        if is_varying(color):
-            color = tuple(float(c) for c in node.inputs[color_key].default_value[:3])
-        if is_varying(strength):
-            strength = float(node.inputs[strength_key].default_value)
         if isinstance(color, Reg) or isinstance(strength, Reg):
             return self.v.vmath('MULTIPLY', color, self.v.convert(strength, 'VALUE', 'RGBA'))
         return tuple(c * strength for c in color)
@@ -93,14 +85,14 @@ class ClosureCompiler:
                       f"distribution; rendered as GGX")
         return distribution == 'MULTI_GGX'
 
-    def scaled(self, closure, w, emission_w=None):
-        """The closure times w (its emission times emission_w, if given)."""
+    def scaled(self, closure, w):
+        """The closure times w, its lobes and its emission."""
         lobes = []
         for lobe in closure.lobes:
             weight = self.v.math('MULTIPLY', lobe.weight, w)
             if not _is_zero(weight):
                 lobes.append(replace(lobe, weight=weight))
-        ew = w if emission_w is None else emission_w
+        ew = w
         emission = closure.emission
         if emission != BLACK:
             emission = (tuple(c * ew for c in emission)
@@ -198,14 +190,7 @@ class ClosureCompiler:
         a = self.closure(node.inputs[1], context)
         b = self.closure(node.inputs[2], context)
         fa, fb = self.v.math('SUBTRACT', 1.0, fac), fac
-        ea, eb = fa, fb
-        if is_varying(fac) and (a.emission != BLACK or b.emission != BLACK):
-            self.warn(f"Mix Shader {where(node, context)} mixes emission by a factor that "
-                      f"varies over the surface; the emission uses the socket's typed-in "
-                      f"factor")
-            eb = min(max(float(node.inputs['Fac'].default_value), 0.0), 1.0)
-            ea = 1.0 - eb
-        return self.added(self.scaled(a, fa, ea), self.scaled(b, fb, eb))
+        return self.added(self.scaled(a, fa), self.scaled(b, fb))
 
     def add_shader(self, node, context):
         return self.added(self.closure(node.inputs[0], context), self.closure(node.inputs[1], context))
@@ -273,15 +258,10 @@ class ClosureCompiler:
         alpha = v.clamp01(get('Alpha'))
         if isinstance(alpha, Reg) or alpha < 1.0:
             # Cycles: a transparent closure of weight 1 - alpha, and alpha times the rest.
-            emission_alpha = alpha
-            if is_varying(alpha) and closure.emission != BLACK:
-                self.warn(f"Principled BSDF {where(node, context)}: its emission is scaled by "
-                          f"an Alpha that varies over the surface; used the typed-in Alpha")
-                emission_alpha = min(max(float(node.inputs['Alpha'].default_value), 0.0), 1.0)
             # Cycles' order, top to bottom: alpha's pass-through first.
             closure = self.added(Closure([Lobe('transparent', color=(1.0, 1.0, 1.0),
                                                weight=v.math('SUBTRACT', 1.0, alpha))]),
-                                 self.scaled(closure, alpha, emission_alpha))
+                                 self.scaled(closure, alpha))
         return closure
 
 
