@@ -71,17 +71,13 @@ def wave_material():
     return mat
 
 
-def noise_bump_material():
-    # Low frequency on purpose: with Scale 6 and Distance 0.2 Tempera's bump is 4% bright
-    # against Cycles whether the noise reads Generated, Object or Position (measured), so
-    # that is the bump's finite-difference step (Cycles takes it from ray differentials),
-    # not the coordinates this test is about.
-    mat, t = new_material("NoiseBump")
+def noise_bump_material(scale=2.0, distance=0.1, name="NoiseBump"):
+    mat, t = new_material(name)
     tex = t.nodes.new('ShaderNodeTexNoise')
-    tex.inputs['Scale'].default_value = 2.0
+    tex.inputs['Scale'].default_value = scale
     tex.inputs['Detail'].default_value = 0.0
     bump = t.nodes.new('ShaderNodeBump')
-    bump.inputs['Distance'].default_value = 0.1
+    bump.inputs['Distance'].default_value = distance
     link(t, tex.outputs['Fac'], bump.inputs['Height'])
     d = t.nodes.new('ShaderNodeBsdfDiffuse')
     link(t, d.outputs[0], output(t))
@@ -89,8 +85,15 @@ def noise_bump_material():
     return mat
 
 
+def strong_noise_bump_material():
+    # Steep bumps: Cycles' bump shadowing term (bump_correction.h) darkens the diffuse lobe
+    # where the bumped normal leans far from the smooth one; without it Tempera was 4% bright.
+    return noise_bump_material(6.0, 0.2, "StrongNoiseBump")
+
+
 FAMILIES = [checker_material, noise_material, ridged_noise_material, voronoi_material,
-            voronoi_edge_material, gradient_material, wave_material, noise_bump_material]
+            voronoi_edge_material, gradient_material, wave_material, noise_bump_material,
+            strong_noise_bump_material]
 
 
 @pytest.mark.parametrize("make", FAMILIES, ids=lambda f: f.__name__)

@@ -1,6 +1,7 @@
 #include "bsdf.h"
 
 #include "albedo_tables.h"
+#include "bump_correction.h"
 #include "lobes/sheen.h"
 #include "microfacet.h"
 
@@ -94,7 +95,7 @@ float eval_rough_glass(float alpha, float eta, const Vec3& wo, const Vec3& wi, f
 }  // namespace
 
 Bsdf::Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns_in, const Vec3& ng, const Vec3& wo,
-           const Vec3* tangent) {
+           const Vec3* tangent, const Vec3* smooth) {
     bool front = dot(wo, ng) >= 0.f;
     ng_ = front ? ng : -ng;
     Vec3 ns = front ? ns_in : -ns_in;
@@ -112,6 +113,11 @@ Bsdf::Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns_in, const Vec3& ng, 
         }
     }
     wo_world_ = wo;
+    if (smooth) {
+        smooth_normal_ = front ? *smooth : -*smooth;
+        has_smooth_normal_ = true;
+        bumped_[0] = !(ns_in.x == smooth->x && ns_in.y == smooth->y && ns_in.z == smooth->z);
+    }
     wo_[0] = frame.to_local(wo);
     wo_[0].z = std::max(wo_[0].z, 1e-7f);
     smooth_ = false;
@@ -135,6 +141,7 @@ int Bsdf::frame_of(const Lobe& l, bool front) {
     if (num_frames_ == kMaxFrames) return 0;
     int k = num_frames_++;
     frames_[k] = Frame(n);
+    bumped_[k] = has_smooth_normal_;  // its own normal is not the smooth one
     wo_[k] = frames_[k].to_local(wo_world_);
     wo_[k].z = std::max(wo_[k].z, 1e-7f);
     return k;
@@ -347,6 +354,13 @@ Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
         if (c.delta) continue;
         float p;
         Vec3 value = eval_component(c, wi[c.frame], reflect, p);
+        if (p > 0.f && bumped_[c.frame]) {
+            bool diffuse = c.model == Model::Lambert || c.model == Model::OrenNayar ||
+                           c.model == Model::Translucent || c.model == Model::Sheen;
+            float term = bump_shadowing(smooth_normal_, frames_[c.frame].n, wi_world, diffuse);
+            if (term == 0.f) continue;  // Cycles drops its eval and its pdf
+            value *= term;
+        }
         if (p > 0.f) {
             // f multiplies the shading normal's cosine; a lobe with its own normal has its.
             if (c.frame != 0)

@@ -27,8 +27,11 @@ class Bsdf {
     // lobes: the hit's (a material's constant lobes, or those its program evaluated); ns the
     // shading normal (bumped, if the material bumps) and ng the geometric normal, both in the
     // triangle's own orientation.
+    // smooth: the interpolated normal before bump or normal mapping, when the material
+    // perturbs it (Cycles' sd->N): lobes whose normal differs from it get Cycles' bump
+    // shadowing term (bump_correction.h).
     Bsdf(const Lobe* lobes, int num_lobes, const Vec3& ns, const Vec3& ng, const Vec3& wo,
-         const Vec3* tangent = nullptr);
+         const Vec3* tangent = nullptr, const Vec3* smooth = nullptr);
 
     bool has_smooth_lobe() const { return smooth_; }
     // f (without the cosine) and the mixture pdf for a direction wi; smooth lobes only.
@@ -72,6 +75,9 @@ class Bsdf {
     int frame_ = 0;        // the frame of the lobe being added
     Vec3 ng_;
     Vec3 wo_world_;
+    Vec3 smooth_normal_;     // the smooth normal, facing wo, when one was given
+    bool has_smooth_normal_ = false;
+    bool bumped_[kMaxFrames] = {false, false, false};  // a frame's normal is not smooth_
     bool anisotropic_frame_ = false;
     // In a union, so that the array is not constructed: a Bsdf is built at every hit and
     // sets only the components its material has (add() fills each in full).

@@ -34,4 +34,23 @@ inline Vec3 valid_specular_reflection(const Vec3& ng, const Vec3& wo, const Vec3
     return best;
 }
 
+// Cycles' bump shadowing term for a closure whose normal n differs from the smooth normal
+// ns (both facing wo), towards direction wi: 0 where wi and n are on different sides of the
+// smooth surface in a way the closure cannot scatter (reflection through it, or refraction
+// not through it); for the diffuse closures (Lambert, Oren-Nayar, translucent, sheen) also
+// the softening of Conty Estevez et al. 2021, the GGX masking of a microsurface whose
+// slopes are the bump's: alpha^2 = tan^2(n, ns) / 8, at the angle of wi to ns. Measured
+// on a strong noise bump over a diffuse floor: without it Tempera was 4% bright of Cycles.
+inline float bump_shadowing(const Vec3& ns, const Vec3& n, const Vec3& wi, bool diffuse) {
+    float cos_si = dot(ns, wi), cos_sn = dot(ns, n), cos_ni = dot(n, wi);
+    if (cos_si * cos_sn * cos_ni < 0.f) return 0.f;
+    if (!diffuse) return 1.f;
+    float cos_i = std::fabs(cos_si), cos_d = std::fabs(cos_sn);
+    if (cos_d >= 1.f || cos_i >= 1.f) return 1.f;
+    if (cos_i < 1e-6f) return 0.f;
+    float alpha2 = clamp01(0.125f * (1.f / (cos_d * cos_d) - 1.f));
+    float tan2_i = (1.f - cos_i * cos_i) / (cos_i * cos_i);
+    return 2.f / (1.f + std::sqrt(1.f + alpha2 * tan2_i));
+}
+
 }  // namespace tempera

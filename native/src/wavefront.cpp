@@ -132,7 +132,8 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
             return;
         }
     }
-    Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr);
+    Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr,
+              mat.per_hit ? &hit.ns : nullptr);
     int b = ps.depth;
     float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
           u_l2 = dim(slot, b, kDimLightV);
