@@ -342,14 +342,19 @@ def normal_map_material():
     link(t, wave, comb.inputs[0])
     comb.inputs[1].default_value = 0.5
     comb.inputs[2].default_value = 0.9
+    normal_mapped_glossy(t, comb.outputs[0], 0.4)
+    return mat
+
+
+def normal_mapped_glossy(t, color, roughness):
+    """A GGX Glossy BSDF as the output, its normal a tangent-space Normal Map of `color`."""
     nmap = t.nodes.new('ShaderNodeNormalMap')
-    link(t, comb.outputs[0], nmap.inputs['Color'])
+    link(t, color, nmap.inputs['Color'])
     glossy = t.nodes.new('ShaderNodeBsdfGlossy')
     glossy.distribution = 'GGX'
-    glossy.inputs['Roughness'].default_value = 0.4
+    glossy.inputs['Roughness'].default_value = roughness
     link(t, nmap.outputs[0], glossy.inputs['Normal'])
     link(t, glossy.outputs[0], output(t))
-    return mat
 
 
 def grid_image():
@@ -491,13 +496,7 @@ def tilted_normal_map_material():
     mat, t = new_material("Tilted normal map")
     rgb = t.nodes.new('ShaderNodeRGB')
     rgb.outputs[0].default_value = (0.95, 0.25, 0.6, 1)
-    nmap = t.nodes.new('ShaderNodeNormalMap')
-    link(t, rgb.outputs[0], nmap.inputs['Color'])
-    glossy = t.nodes.new('ShaderNodeBsdfGlossy')
-    glossy.distribution = 'GGX'
-    glossy.inputs['Roughness'].default_value = 0.3
-    link(t, nmap.outputs[0], glossy.inputs['Normal'])
-    link(t, glossy.outputs[0], output(t))
+    normal_mapped_glossy(t, rgb.outputs[0], 0.3)
     return mat
 
 

@@ -176,22 +176,7 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
 
 Vec3 emission_at(const Scene& scene, const Material& m, int tri, float b1, float b2,
                  const Vec3& d, int depth) {
-    // The surface point as a ray along d would hit it.
-    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
-    float b0 = 1.f - b1 - b2;
-    SurfaceHit hit;
-    hit.triangle = tri;
-    hit.b1 = b1;
-    hit.b2 = b2;
-    hit.t = 0.f;
-    hit.p = v0 * b0 + v1 * b1 + v2 * b2;
-    Vec3 ng = cross(v1 - v0, v2 - v0);
-    float len = length(ng);
-    hit.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
-    const float* n = scene.normals + 9 * size_t(tri);
-    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
-    float ns_len = length(ns);
-    hit.ns = ns_len > 0.f ? ns / ns_len : hit.ng;
+    SurfaceHit hit = surface_at(scene, tri, b1, b2, 0.f);
     // One register file per thread: light samples are drawn where no scratch is at hand.
     thread_local std::vector<float> regs;
     const ShadingProgram& program = m.program;

@@ -117,21 +117,7 @@ SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec
     float t = dot(e2, qv) * inv;
     b1 = std::min(std::max(b1, 0.f), 1.f);
     b2 = std::min(std::max(b2, 0.f), 1.f - b1);
-    float b0 = 1.f - b1 - b2;
-    SurfaceHit h;
-    h.triangle = tri;
-    h.t = std::max(t, 0.f);
-    h.b1 = b1;
-    h.b2 = b2;
-    h.p = v0 * b0 + v1 * b1 + v2 * b2;
-    Vec3 ng = cross(e1, e2);
-    float len = length(ng);
-    h.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
-    const float* n = scene.normals + 9 * size_t(tri);
-    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
-    float ns_len = length(ns);
-    h.ns = ns_len > 0.f ? ns / ns_len : h.ng;
-    return h;
+    return surface_at(scene, tri, b1, b2, std::max(t, 0.f));
 }
 
 }  // namespace tempera

@@ -102,5 +102,25 @@ struct SurfaceHit {
     int triangle;
 };
 SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d);
+// The surface of triangle tri at barycentrics (b1, b2), t along the ray that found it.
+inline SurfaceHit surface_at(const Scene& scene, int tri, float b1, float b2, float t) {
+    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    float b0 = 1.f - b1 - b2;
+    SurfaceHit h;
+    h.triangle = tri;
+    h.t = t;
+    h.b1 = b1;
+    h.b2 = b2;
+    h.p = v0 * b0 + v1 * b1 + v2 * b2;
+    Vec3 ng = cross(v1 - v0, v2 - v0);
+    float len = length(ng);
+    h.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
+    const float* n = scene.normals + 9 * size_t(tri);
+    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
+    float ns_len = length(ns);
+    h.ns = ns_len > 0.f ? ns / ns_len : h.ng;
+    return h;
+}
+
 
 }  // namespace tempera

@@ -24,6 +24,18 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
     restart_.reserve(capacity);
 }
 
+void Wavefront::set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot,
+                           const Vec3& value, int passed) {
+    float* so = &shadow_o_[3 * size_t(j)];
+    float* sd = &shadow_d_[3 * size_t(j)];
+    so[0] = o.x; so[1] = o.y; so[2] = o.z;
+    sd[0] = d.x; sd[1] = d.y; sd[2] = d.z;
+    shadow_t_[j] = tfar;
+    shadow_slot_[j] = slot;
+    shadow_value_[j] = value;
+    shadow_passed_[j] = passed;
+}
+
 void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
     float* po = &ray_o_[3 * size_t(num_rays_)];
     float* pd = &ray_d_[3 * size_t(num_rays_)];
@@ -159,17 +171,8 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                     tfar = length(span);
                     dir = span / tfar;
                 }
-                if (tfar > 0.f && std::isfinite(dir.x)) {
-                    int j = num_shadow_++;
-                    float* so = &shadow_o_[3 * size_t(j)];
-                    float* sd = &shadow_d_[3 * size_t(j)];
-                    so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
-                    sd[0] = dir.x; sd[1] = dir.y; sd[2] = dir.z;
-                    shadow_t_[j] = tfar;
-                    shadow_slot_[j] = slot;
-                    shadow_value_[j] = value;
-                    shadow_passed_[j] = 0;
-                }
+                if (tfar > 0.f && std::isfinite(dir.x))
+                    set_shadow(num_shadow_++, origin, dir, tfar, slot, value, 0);
             }
         }
     }
@@ -239,15 +242,7 @@ int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
             paths_[slot].radiance += value;
             continue;
         }
-        float* so = &shadow_o_[3 * size_t(kept)];
-        float* sd = &shadow_d_[3 * size_t(kept)];
-        so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
-        sd[0] = d.x; sd[1] = d.y; sd[2] = d.z;
-        shadow_t_[kept] = tfar;
-        shadow_slot_[kept] = slot;
-        shadow_value_[kept] = value;
-        shadow_passed_[kept] = shadow_passed_[j] + 1;
-        ++kept;
+        set_shadow(kept++, origin, d, tfar, slot, value, shadow_passed_[j] + 1);
     }
     num_shadow_ = kept;
     return kept;

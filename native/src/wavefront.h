@@ -89,6 +89,8 @@ class Wavefront {
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
+    void set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot, const Vec3& value,
+                    int passed);
     void shade(int slot, int tri, const Vec3& o, const Vec3& d);
     float dim(int slot, int bounce, int k) {
         return source_.sample(slot, kDimsCamera + bounce * kDimsPerBounce + k);
