@@ -59,6 +59,10 @@ CASES = {
     # mixed with a diffuse, each shadowing the floor under the sun.
     "transparent_shadow": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)})),
     "transparent_bsdf_shadow": dict(sphere_shader=lambda nt: transparent_mix_shader(nt)),
+    # The Metallic BSDF (F82: the Principled metal's Fresnel).
+    "metallic_bsdf": dict(sphere_shader=shader_node('ShaderNodeBsdfMetallic', Roughness=0.35,
+                                                    **{'Base Color': (0.9, 0.6, 0.3, 1),
+                                                       'Edge Tint': (0.9, 0.95, 1.0, 1)})),
     # Sheen (Cycles' microfiber LTC) as the Principled BSDF's top layer, and the Sheen BSDF.
     "sheen_principled": dict(sphere_shader=principled(
         Roughness=0.6, **{'Base Color': (0.5, 0.1, 0.1, 1), 'Sheen Weight': 1.0,

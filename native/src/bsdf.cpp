@@ -342,7 +342,9 @@ Vec3 Bsdf::eval_component(const Component& c, const Vec3& wi, bool reflect, floa
     return Vec3(0.f);
 }
 
-Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
+Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const { return eval_mixture(wi_world, pdf, -1); }
+
+Vec3 Bsdf::eval_mixture(const Vec3& wi_world, float& pdf, int sampled) const {
     pdf = 0.f;
     if (!(total_select_ > 0.f)) return Vec3(0.f);
     Vec3 wi[kMaxFrames];
@@ -357,7 +359,10 @@ Vec3 Bsdf::eval(const Vec3& wi_world, float& pdf) const {
         if (p > 0.f && bumped_[c.frame]) {
             bool diffuse = c.model == Model::Lambert || c.model == Model::OrenNayar ||
                            c.model == Model::Translucent || c.model == Model::Sheen;
-            float term = bump_shadowing(smooth_normal_, frames_[c.frame].n, wi_world, diffuse);
+            // Cycles tests the side in evaluation, and in sampling for diffuse lobes only.
+            float term = i == sampled && !diffuse
+                             ? 1.f
+                             : bump_shadowing(smooth_normal_, frames_[c.frame].n, wi_world, diffuse);
             if (term == 0.f) continue;  // Cycles drops its eval and its pdf
             value *= term;
         }
@@ -439,7 +444,7 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     }
     Vec3 wi_world = frame.to_world(wi);
     float pdf;
-    Vec3 f = eval(wi_world, pdf);
+    Vec3 f = eval_mixture(wi_world, pdf, chosen);
     if (!(pdf > 0.f) || is_black(f)) return false;
     out = {wi_world, f * (cos_shading(wi_world) / pdf), pdf, false};
     return is_finite(out.weight);

@@ -68,14 +68,18 @@ class Bsdf {
     Component& add(Model model, const Vec3& weight);
     int frame_of(const Lobe& lobe, bool front);
     Vec3 eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const;
+    // eval(), but for component `sampled` (a direction sample() drew from it) the bump
+    // shadowing term as Cycles applies it to a sampled direction.
+    Vec3 eval_mixture(const Vec3& wi_world, float& pdf, int sampled) const;
 
-    Frame frames_[kMaxFrames];
-    Vec3 wo_[kMaxFrames];  // wo in each frame
+    // In unions, so that the arrays are not zeroed at every hit: only num_frames_ are set.
+    union { Frame frames_[kMaxFrames]; };
+    union { Vec3 wo_[kMaxFrames]; };  // wo in each frame
     int num_frames_ = 1;
     int frame_ = 0;        // the frame of the lobe being added
     Vec3 ng_;
     Vec3 wo_world_;
-    Vec3 smooth_normal_;     // the smooth normal, facing wo, when one was given
+    union { Vec3 smooth_normal_; };  // the smooth normal, facing wo, when one was given
     bool has_smooth_normal_ = false;
     bool bumped_[kMaxFrames] = {false, false, false};  // a frame's normal is not smooth_
     bool anisotropic_frame_ = false;

@@ -142,6 +142,37 @@ class ClosureCompiler:
                              ior=self._in(node, 'IOR', context),
                              multiscatter=self._distribution(node, context, roughness))])
 
+    def metallic(self, node, context):
+        """The Metallic BSDF: F82-tinted GGX as the Principled BSDF's metal; the physical
+        conductor's IOR and extinction become the F82 curve through its exact reflectance
+        at 0 and 82 degrees."""
+        self._normal(node, context)
+        roughness = self._in(node, 'Roughness', context)
+        if self.v.linked(node.inputs['Tangent'], context):
+            self.v.tangent = self._in(node, 'Tangent', context)
+        else:
+            self._no_tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
+        if not _is_zero(self._in(node, 'Thin Film Thickness', context)):
+            self.warn(f"Metallic BSDF {where(node, context)} input 'Thin Film Thickness' is not "
+                      f"supported; rendered without thin film")
+        if node.fresnel_type == 'F82':
+            color, tint = self._in(node, 'Base Color', context), self._in(node, 'Edge Tint', context)
+        else:
+            ior, k = self._in(node, 'IOR', context), self._in(node, 'Extinction', context)
+            if isinstance(ior, Reg) or isinstance(k, Reg):
+                self.warn(f"Metallic BSDF {where(node, context)}: a linked IOR or Extinction is "
+                          f"not supported; used the typed-in values")
+                ior = tuple(node.inputs['IOR'].default_value)
+                k = tuple(node.inputs['Extinction'].default_value)
+            self.warn(f"Metallic BSDF {where(node, context)}: the Physical Conductor Fresnel is "
+                      f"rendered as the F82 curve through its reflectance at 0 and 82 degrees "
+                      f"(within a few percent of the exact curve between them)", harmless=False)
+            color, tint = conductor_f82(ior, k)
+        return Closure([Lobe('metal', color=color, tint=tint, roughness=roughness,
+                             anisotropy=self._in(node, 'Anisotropy', context),
+                             rotation=self._in(node, 'Rotation', context),
+                             multiscatter=self._distribution(node, context, roughness))])
+
     def refraction(self, node, context):
         self.warn(f"Refraction BSDF {where(node, context)} is rendered as a Glass BSDF "
                   f"(it adds the Fresnel reflection)")
@@ -265,9 +296,30 @@ class ClosureCompiler:
         return closure
 
 
+def conductor_fresnel(n: float, k: float, cos: float) -> float:
+    """Unpolarised reflectance of a conductor of complex IOR n + ik from air."""
+    import cmath
+    eta = complex(n, k)
+    cos_t = cmath.sqrt(1 - (1 - cos * cos) / (eta * eta))
+    rs = (cos - eta * cos_t) / (cos + eta * cos_t)
+    rp = (eta * cos - cos_t) / (eta * cos + cos_t)
+    return 0.5 * (abs(rs) ** 2 + abs(rp) ** 2)
+
+
+def conductor_f82(ior, extinction):
+    """(F0, F82 tint) per channel: the F82 model through the conductor's exact reflectance
+    at normal incidence and at cos = 1/7 (82 degrees), where tint = F(1/7) / Schlick(1/7)."""
+    mu = 1.0 / 7.0
+    f0 = tuple(conductor_fresnel(n, k, 1.0) for n, k in zip(ior, extinction))
+    f82 = tuple(conductor_fresnel(n, k, mu) for n, k in zip(ior, extinction))
+    tint = tuple(min(f / (f0_ + (1 - f0_) * (1 - mu) ** 5), 1.0) for f, f0_ in zip(f82, f0))
+    return f0, tint
+
+
 HANDLERS = {
     'BSDF_DIFFUSE': ClosureCompiler.diffuse,
     'BSDF_GLOSSY': ClosureCompiler.glossy,
+    'BSDF_METALLIC': ClosureCompiler.metallic,
     'BSDF_GLASS': ClosureCompiler.glass,
     'BSDF_REFRACTION': ClosureCompiler.refraction,
     'BSDF_TRANSLUCENT': ClosureCompiler.translucent,
