@@ -52,10 +52,50 @@ CASES = {
                           'Coat Roughness': 0.1, 'Coat Tint': (0.8, 0.6, 0.4, 1)})),
     "translucent": dict(sphere_shader=shader_node('ShaderNodeBsdfTranslucent',
                                                   Color=(0.7, 0.8, 0.9, 1))),
-    # Principled Alpha: a card in front of the world, so that no shadow falls through it.
+    # Principled Alpha: a card in front of the world.
     "transparent": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)}),
                         card=True),
+    # Transparent shadows: a sphere of Principled Alpha, and one of a tinted Transparent BSDF
+    # mixed with a diffuse, each shadowing the floor under the sun.
+    "transparent_shadow": dict(sphere_shader=principled(Alpha=0.4, **{'Base Color': (0.8, 0.3, 0.2, 1)})),
+    "transparent_bsdf_shadow": dict(sphere_shader=lambda nt: transparent_mix_shader(nt)),
+    # The Metallic BSDF (F82: the Principled metal's Fresnel).
+    "metallic_bsdf": dict(sphere_shader=shader_node('ShaderNodeBsdfMetallic', Roughness=0.35,
+                                                    **{'Base Color': (0.9, 0.6, 0.3, 1),
+                                                       'Edge Tint': (0.9, 0.95, 1.0, 1)})),
+    # Sheen (Cycles' microfiber LTC) as the Principled BSDF's top layer, and the Sheen BSDF.
+    "sheen_principled": dict(sphere_shader=principled(
+        Roughness=0.6, **{'Base Color': (0.5, 0.1, 0.1, 1), 'Sheen Weight': 1.0,
+                          'Sheen Roughness': 0.4, 'Sheen Tint': (0.9, 0.9, 0.6, 1)})),
+    "sheen_bsdf": dict(sphere_shader=shader_node('ShaderNodeBsdfSheen', Color=(0.9, 0.7, 0.5, 1),
+                                                 Roughness=0.3)),
+    # Coat Normal: a bumped coat (and the sheen leaning to it) over a smooth base.
+    "coat_normal": dict(sphere_shader=lambda nt: coat_normal_shader(nt)),
 }
+
+
+def transparent_mix_shader(nt):
+    clear = shader_node('ShaderNodeBsdfTransparent', Color=(0.9, 0.6, 0.3, 1))(nt)
+    diffuse = shader_node('ShaderNodeBsdfDiffuse', Color=(0.2, 0.5, 0.8, 1))(nt)
+    mix = nt.nodes.new('ShaderNodeMixShader')
+    mix.inputs['Fac'].default_value = 0.3
+    nt.links.new(clear.outputs[0], mix.inputs[1])
+    nt.links.new(diffuse.outputs[0], mix.inputs[2])
+    return mix
+
+
+def coat_normal_shader(nt):
+    node = principled(Roughness=0.5, **{'Base Color': (0.2, 0.4, 0.8, 1), 'Coat Weight': 0.8,
+                                        'Coat Roughness': 0.15, 'Sheen Weight': 0.5})(nt)
+    noise = nt.nodes.new('ShaderNodeTexNoise')
+    noise.inputs['Scale'].default_value = 4.0
+    bump = nt.nodes.new('ShaderNodeBump')
+    bump.inputs['Strength'].default_value = 0.6
+    nt.links.new(noise.outputs['Fac'], bump.inputs['Height'])
+    nt.links.new(bump.outputs['Normal'], node.inputs['Coat Normal'])
+    return node
+
+
 # Known differences, as fractions of the mean: none so far.
 ALLOWANCE = {}
 

@@ -244,7 +244,8 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         float cos_l = std::fabs(dot(out.wi, ng));  // emission is two-sided
         if (!(cos_l > 0.f)) return false;
         out.dist = dl;
-        out.radiance = scene.materials[scene.material_ids[tri]].emission;
+        out.radiance = surface_emission(scene, scene.materials[scene.material_ids[tri]], tri, b1, b2,
+                                        out.wi, 1);
         out.pdf = d2 / (cos_l * scene.emitter_area[e]);
         out.delta = false;
         out.on_triangle = true;
@@ -270,7 +271,7 @@ float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, 
 }
 
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf) {
+                             bool camera_ray, bool escaped, float bsdf_pdf, float mis_offset) {
     Vec3 total(0.f);
     int visibility = camera_ray ? kLampVisibleCamera : kLampVisibleBounces;
     for (size_t i = 0; i < scene.lamps.size(); ++i) {
@@ -292,7 +293,8 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
         if (is_black(le)) continue;
         float weight = 1.f;
         if (bsdf_pdf > 0.f) {
-            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o, d, t);
+            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o - d * mis_offset, d,
+                                                                      t + mis_offset);
             weight = power_heuristic(bsdf_pdf, light_pdf);
         }
         total += le * weight;

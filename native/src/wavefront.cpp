@@ -18,12 +18,25 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
       ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_time_(capacity, 0.5f),
       ray_slot_(capacity), shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)),
       shadow_t_(capacity), shadow_time_(capacity, 0.5f),
-      shadow_slot_(capacity), shadow_value_(capacity) {
+      shadow_slot_(capacity), shadow_value_(capacity), shadow_passed_(capacity) {
     finished_.reserve(capacity);
     size_t registers = 0;
     for (const Material& m : scene.materials) registers = std::max(registers, m.program.registers.size());
     registers_.resize(registers);
     restart_.reserve(capacity);
+}
+
+void Wavefront::set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot,
+                           const Vec3& value, int passed) {
+    float* so = &shadow_o_[3 * size_t(j)];
+    float* sd = &shadow_d_[3 * size_t(j)];
+    so[0] = o.x; so[1] = o.y; so[2] = o.z;
+    sd[0] = d.x; sd[1] = d.y; sd[2] = d.z;
+    shadow_t_[j] = tfar;
+    shadow_time_[j] = paths_[slot].time;
+    shadow_slot_[j] = slot;
+    shadow_value_[j] = value;
+    shadow_passed_[j] = passed;
 }
 
 void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
@@ -42,6 +55,7 @@ bool Wavefront::begin_path(int slot) {
     ps.radiance = Vec3(0.f);
     ps.depth = 0;
     ps.bsdf_pdf = 0.f;
+    ps.mis_offset = 0.f;
     ps.ray_flag = kWorldVisibleCamera;
     const Camera& cam = scene_.camera;
     float lens_u = 0.5f, lens_v = 0.5f;
@@ -98,7 +112,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     if (scene_.has_lamps())
         ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
-                                                         tri < 0, ps.bsdf_pdf);
+                                                         tri < 0, ps.bsdf_pdf, ps.mis_offset);
     if (tri < 0) {
         const Environment& env = scene_.environment;
         if (env.seen_by(ps.ray_flag)) {
@@ -111,11 +125,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         return;
     }
     const Material& mat = scene_.materials[scene_.material_ids[tri]];
-    if (!is_black(mat.emission)) {
+    if (mat.emits()) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
-            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t, hit.ng));
-        ps.radiance += ps.beta * mat.emission * w;
+            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t + ps.mis_offset, hit.ng));
+        ps.radiance += ps.beta * surface_emission(scene_, mat, tri, hit.b1, hit.b2, d, ps.depth) * w;
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
     if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0)) {
@@ -135,7 +149,8 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
             return;
         }
     }
-    Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr);
+    Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr,
+              mat.per_hit ? &hit.ns : nullptr);
     int b = ps.depth;
     float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
           u_l2 = dim(slot, b, kDimLightV);
@@ -163,17 +178,8 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
                     tfar = length(span);
                     dir = span / tfar;
                 }
-                if (tfar > 0.f && std::isfinite(dir.x)) {
-                    int j = num_shadow_++;
-                    float* so = &shadow_o_[3 * size_t(j)];
-                    float* sd = &shadow_d_[3 * size_t(j)];
-                    so[0] = origin.x; so[1] = origin.y; so[2] = origin.z;
-                    sd[0] = dir.x; sd[1] = dir.y; sd[2] = dir.z;
-                    shadow_t_[j] = tfar;
-                    shadow_time_[j] = ps.time;
-                    shadow_slot_[j] = slot;
-                    shadow_value_[j] = value;
-                }
+                if (tfar > 0.f && std::isfinite(dir.x))
+                    set_shadow(num_shadow_++, origin, dir, tfar, slot, value, 0);
             }
         }
     }
@@ -191,7 +197,12 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         }
         ps.beta = ps.beta / q;
     }
-    ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
+    if (bs.pass_through) {
+        ps.mis_offset += hit.t;  // the light pdf stays the last scattering point's
+    } else {
+        ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
+        ps.mis_offset = 0.f;
+    }
     ps.depth += 1;
     if (bs.ray_flags != 0) ps.ray_flag = bs.ray_flags;  // a pass-through keeps the ray's type
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
@@ -215,6 +226,33 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
         shade(slot, prim[i], o, d);
     }
     return num_shadow_;
+}
+
+int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
+    int count = std::min(m, num_shadow_);
+    stats_.shadow_rays += uint64_t(count);
+    int kept = 0;  // compacted in place: ray j writes to index <= j
+    for (int j = 0; j < count; ++j) {
+        int slot = shadow_slot_[j];
+        if (prim[j] < 0) {
+            paths_[slot].radiance += shadow_value_[j];
+            continue;
+        }
+        if (shadow_passed_[j] >= scene_.max_bounces) continue;  // opaque past the limit
+        Vec3 o = load3(&shadow_o_[3 * size_t(j)]), d = load3(&shadow_d_[3 * size_t(j)]);
+        SurfaceHit hit = reconstruct_hit(scene_, prim[j], o, d);
+        Vec3 value = shadow_value_[j] * shadow_transmittance(scene_, hit, d, registers_.data(), hit_lobes_);
+        if (is_black(value)) continue;
+        Vec3 origin = offset_ray_origin(hit.p, dot(d, hit.ng) > 0.f ? hit.ng : -hit.ng);
+        float tfar = shadow_t_[j] - dot(origin - o, d);
+        if (!(tfar > 0.f)) {
+            paths_[slot].radiance += value;
+            continue;
+        }
+        set_shadow(kept++, origin, d, tfar, slot, value, shadow_passed_[j] + 1);
+    }
+    num_shadow_ = kept;
+    return kept;
 }
 
 int Wavefront::occlusion_done(const int32_t* occluded, int m) {

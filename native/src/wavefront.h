@@ -60,6 +60,12 @@ class Wavefront {
     int start(const int32_t* order);
     int intersect_done(const int32_t* prim, int n);
     int occlusion_done(const int32_t* occluded, int m);
+    // Transparent shadows, instead of one occlusion query: the closest hit of each shadow
+    // ray (-1: none before its end). A ray that reached its end delivers its light; one that
+    // hit a surface with transparent lobes goes on past it, tinted, up to max_bounces
+    // surfaces; the others are blocked. Returns the shadow rays left, to intersect again
+    // until none are (then occlusion_done with none).
+    int shadow_hits_done(const int32_t* prim, int m);
 
     int capacity() const { return capacity_; }
     int active_rays() const { return num_rays_; }
@@ -82,9 +88,14 @@ class Wavefront {
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
         int ray_flag = 0;     // the current ray's type (kWorldVisible* bits) for the world
         float time = 0.5f;    // normalised shutter time (motion blur)
+        // The distance the ray has come straight through transparent surfaces since it
+        // scattered: the light pdf for MIS is that of the scattering point.
+        float mis_offset = 0;
     };
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
+    void set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot, const Vec3& value,
+                    int passed);
     void shade(int slot, int tri, const Vec3& o, const Vec3& d);
     float dim(int slot, int bounce, int k) {
         return source_.sample(slot, kDimsCamera + bounce * kDimsPerBounce + k);
@@ -100,6 +111,7 @@ class Wavefront {
     std::vector<float> shadow_o_, shadow_d_, shadow_t_, shadow_time_;
     std::vector<int32_t> shadow_slot_;
     std::vector<Vec3> shadow_value_;
+    std::vector<int32_t> shadow_passed_;   // transparent surfaces each shadow ray passed
     int num_shadow_ = 0;
     std::vector<int32_t> finished_, restart_;  // paths that ended this step
     std::vector<float> registers_;             // a per-hit material's register file

@@ -201,7 +201,9 @@ class TimeSlicedTracer:
 
     def run(self, origins, directions, dists=None, query="INTERSECT"):
         n = origins.shape[0]
-        times = (self.worker.ray_times if query == "INTERSECT" else self.worker.shadow_times)[:n]
+        # Only shadow rays come with a tfar (occlusion, or the closest-hit steps of
+        # transparent shadows); the worker's bounce rays never do.
+        times = (self.worker.ray_times if dists is None else self.worker.shadow_times)[:n]
         slot = np.rint(times * (self.k - 1)).astype(np.int64)
         np.clip(slot, 0, self.k - 1, out=slot)
         # One gather into slice order, contiguous runs per slice (embree takes the views as
@@ -217,7 +219,8 @@ class TimeSlicedTracer:
             if end == start:
                 continue
             if query == "INTERSECT":
-                prim = self.scenes[j].run(o[start:end], d[start:end])
+                prim = (self.scenes[j].run(o[start:end], d[start:end]) if t is None else
+                        self.scenes[j].run(o[start:end], d[start:end], dists=t[start:end]))
                 sorted_out[start:end] = np.where(prim >= 0, self.maps[j][prim], -1)
             else:
                 sorted_out[start:end] = self.scenes[j].run(o[start:end], d[start:end],

@@ -106,6 +106,8 @@ class Lobe:
     anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
     rotation: float = 0.0         # of the anisotropy tangent, in turns
     diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
+    normal: object = None         # coat, sheen: a Reg of the lobe's own normal, or None
+    group: int = 0                # its BSDF node: coat and sheen layer only their own group
 
 
 @dataclass
@@ -166,6 +168,9 @@ class SceneData:
     # into per-slice triangle copies, listed per slice in motion_slices (K, N) int32.
     object_motion: list = field(default_factory=list)
     motion_slices: np.ndarray | None = None
+    # (T, 3, 4) float32: Blender's MikkTSpace tangent (world space xyz) and bitangent sign
+    # per corner, only when a material has a tangent-space Normal Map and the meshes allow.
+    corner_tangents: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -215,6 +220,10 @@ class SceneData:
             self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
             if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
                 raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents, np.float32).reshape(-1, 3, 4)
+            if len(self.corner_tangents) != T or not np.isfinite(self.corner_tangents).all():
+                raise SceneError("corner_tangents need one finite (3, 4) entry per triangle")
         if (self.instance_info is None) != (self.triangle_instance is None):
             raise SceneError("instance_info and triangle_instance go together")
         if self.instance_info is not None:
@@ -253,7 +262,8 @@ class SceneData:
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
         for m in self.materials:
-            if any(c < 0 for c in m.emission):
+            # (An emission computed per hit is clamped to 0 there.)
+            if isinstance(m.emission, (tuple, list)) and any(c < 0 for c in m.emission):
                 self.warnings.append(f"material '{m.name}': negative emission is not supported; "
                                      "used 0 there")
             for lobe in m.lobes:
@@ -301,3 +311,5 @@ class SceneData:
             self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
         if self.corner_colors is not None:
             self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents[keep])

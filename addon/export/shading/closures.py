@@ -8,7 +8,7 @@ the Principled BSDF's coat and sheen layers come before the lobes they cover.
 from dataclasses import dataclass, field, replace
 
 from tempera import Lobe
-from tempera.shading import Reg, is_varying
+from tempera.shading import Reg
 
 from .graph import source, where
 
@@ -32,6 +32,7 @@ class ClosureCompiler:
     def __init__(self, values):
         self.v = values
         self.normals = []      # (node description, normal value) of BSDFs with a linked Normal
+        self.groups = 0        # BSDF nodes compiled so far: each one's lobes are a group
 
     def warn(self, message, harmless=False):
         self.v.warn(message, harmless)
@@ -47,7 +48,12 @@ class ClosureCompiler:
             self.warn(f"node {where(node, context)} of type {node.bl_idname} is not supported; "
                       f"rendered as grey diffuse")
             return Closure([Lobe('diffuse', color=GREY)])
-        return handler(self, node, context)
+        closure = handler(self, node, context)
+        if node.type not in ('MIX_SHADER', 'ADD_SHADER'):
+            # A BSDF node's layers (coat, sheen) cover its own lobes only.
+            self.groups += 1
+            closure.lobes = [replace(lobe, group=self.groups) for lobe in closure.lobes]
+        return closure
 
     # Helpers
 
@@ -60,16 +66,8 @@ class ClosureCompiler:
                                  self._in(node, key, context)))
 
     def _emission(self, node, context, color_key, strength_key):
+        """Colour times strength; either may vary over the surface (evaluated per hit)."""
         color, strength = self._in(node, color_key, context), self._in(node, strength_key, context)
-        for key, value in ((color_key, color), (strength_key, strength)):
-            if is_varying(value):
-                self.warn(f"input '{key}' of {node.bl_label} {where(node, context)} varies over "
-                          f"the surface, which emission does not support yet; used the "
-                          f"socket's typed-in value")
-        if is_varying(color):
-            color = tuple(float(c) for c in node.inputs[color_key].default_value[:3])
-        if is_varying(strength):
-            strength = float(node.inputs[strength_key].default_value)
         if isinstance(color, Reg) or isinstance(strength, Reg):
             return self.v.vmath('MULTIPLY', color, self.v.convert(strength, 'VALUE', 'RGBA'))
         return tuple(c * strength for c in color)
@@ -87,14 +85,14 @@ class ClosureCompiler:
                       f"distribution; rendered as GGX")
         return distribution == 'MULTI_GGX'
 
-    def scaled(self, closure, w, emission_w=None):
-        """The closure times w (its emission times emission_w, if given)."""
+    def scaled(self, closure, w):
+        """The closure times w, its lobes and its emission."""
         lobes = []
         for lobe in closure.lobes:
             weight = self.v.math('MULTIPLY', lobe.weight, w)
             if not _is_zero(weight):
                 lobes.append(replace(lobe, weight=weight))
-        ew = w if emission_w is None else emission_w
+        ew = w
         emission = closure.emission
         if emission != BLACK:
             emission = (tuple(c * ew for c in emission)
@@ -144,6 +142,37 @@ class ClosureCompiler:
                              ior=self._in(node, 'IOR', context),
                              multiscatter=self._distribution(node, context, roughness))])
 
+    def metallic(self, node, context):
+        """The Metallic BSDF: F82-tinted GGX as the Principled BSDF's metal; the physical
+        conductor's IOR and extinction become the F82 curve through its exact reflectance
+        at 0 and 82 degrees."""
+        self._normal(node, context)
+        roughness = self._in(node, 'Roughness', context)
+        if self.v.linked(node.inputs['Tangent'], context):
+            self.v.tangent = self._in(node, 'Tangent', context)
+        else:
+            self._no_tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
+        if not _is_zero(self._in(node, 'Thin Film Thickness', context)):
+            self.warn(f"Metallic BSDF {where(node, context)} input 'Thin Film Thickness' is not "
+                      f"supported; rendered without thin film")
+        if node.fresnel_type == 'F82':
+            color, tint = self._in(node, 'Base Color', context), self._in(node, 'Edge Tint', context)
+        else:
+            ior, k = self._in(node, 'IOR', context), self._in(node, 'Extinction', context)
+            if isinstance(ior, Reg) or isinstance(k, Reg):
+                self.warn(f"Metallic BSDF {where(node, context)}: a linked IOR or Extinction is "
+                          f"not supported; used the typed-in values")
+                ior = tuple(node.inputs['IOR'].default_value)
+                k = tuple(node.inputs['Extinction'].default_value)
+            self.warn(f"Metallic BSDF {where(node, context)}: the Physical Conductor Fresnel is "
+                      f"rendered as the F82 curve through its reflectance at 0 and 82 degrees "
+                      f"(within a few percent of the exact curve between them)", harmless=False)
+            color, tint = conductor_f82(ior, k)
+        return Closure([Lobe('metal', color=color, tint=tint, roughness=roughness,
+                             anisotropy=self._in(node, 'Anisotropy', context),
+                             rotation=self._in(node, 'Rotation', context),
+                             multiscatter=self._distribution(node, context, roughness))])
+
     def refraction(self, node, context):
         self.warn(f"Refraction BSDF {where(node, context)} is rendered as a Glass BSDF "
                   f"(it adds the Fresnel reflection)")
@@ -172,6 +201,14 @@ class ClosureCompiler:
         self._normal(node, context)
         return Closure([Lobe('diffuse', color=self._in(node, 'Color', context))])
 
+    def sheen(self, node, context):
+        self._normal(node, context)
+        if node.distribution != 'MICROFIBER':
+            self.warn(f"Sheen BSDF {where(node, context)} uses the {node.distribution} "
+                      f"distribution; rendered as Microfiber")
+        return Closure([Lobe('sheen', color=self._in(node, 'Color', context),
+                             roughness=self._in(node, 'Roughness', context))])
+
     def holdout(self, node, context):
         self.warn(f"Holdout {where(node, context)} is not supported; rendered as black")
         return Closure()
@@ -184,14 +221,7 @@ class ClosureCompiler:
         a = self.closure(node.inputs[1], context)
         b = self.closure(node.inputs[2], context)
         fa, fb = self.v.math('SUBTRACT', 1.0, fac), fac
-        ea, eb = fa, fb
-        if is_varying(fac) and (a.emission != BLACK or b.emission != BLACK):
-            self.warn(f"Mix Shader {where(node, context)} mixes emission by a factor that "
-                      f"varies over the surface; the emission uses the socket's typed-in "
-                      f"factor")
-            eb = min(max(float(node.inputs['Fac'].default_value), 0.0), 1.0)
-            ea = 1.0 - eb
-        return self.added(self.scaled(a, fa, ea), self.scaled(b, fb, eb))
+        return self.added(self.scaled(a, fa), self.scaled(b, fb))
 
     def add_shader(self, node, context):
         return self.added(self.closure(node.inputs[0], context), self.closure(node.inputs[1], context))
@@ -199,14 +229,10 @@ class ClosureCompiler:
     def principled(self, node, context):
         v, get = self.v, (lambda key: self._in(node, key, context))
         self._normal(node, context)
-        if v.linked(node.inputs['Coat Normal'], context):
-            self.warn(f"Principled BSDF {where(node, context)} input 'Coat Normal' is not "
-                      f"supported; the coat uses the BSDF's normal")
         for key, neutral, instead in (
                 ('Subsurface Weight', 0.0, "approximated by the diffuse base (no light travels "
                                           "under the surface)"),
-                ('Thin Film Thickness', 0.0, "rendered without thin film"),
-                ('Sheen Weight', 0.0, "rendered without sheen")):
+                ('Thin Film Thickness', 0.0, "rendered without thin film")):
             value = get(key)
             if isinstance(value, Reg) or value != neutral:
                 shown = "linked" if isinstance(value, Reg) else f"= {value:g}"
@@ -229,9 +255,21 @@ class ClosureCompiler:
                       multiscatter=multiscatter)
         coat = get('Coat Weight')
         coat = max(coat, 0.0) if not isinstance(coat, Reg) else v.math('MAXIMUM', coat, 0.0)
+        sheen = get('Sheen Weight')
+        sheen = max(sheen, 0.0) if not isinstance(sheen, Reg) else v.math('MAXIMUM', sheen, 0.0)
+        coat_normal = sheen_normal = None
+        if v.linked(node.inputs['Coat Normal'], context):
+            coat_normal = get('Coat Normal')
+            # Cycles: the sheen's normal leans from the BSDF's to the coat's by the coat weight.
+            normal = get('Normal') if v.linked(node.inputs['Normal'], context) else v.input('NORMAL')
+            w = v.clamp01(coat)
+            sheen_normal = v.mix_vec(w, normal, coat_normal)
         lobes = [
+            # Cycles' order, top to bottom: sheen, coat, then the base.
+            Lobe('sheen', color=get('Sheen Tint'), roughness=get('Sheen Roughness'),
+                 weight=sheen, normal=sheen_normal),
             Lobe('coat', color=get('Coat Tint'), roughness=get('Coat Roughness'),
-                 ior=get('Coat IOR'), weight=coat),
+                 ior=get('Coat IOR'), weight=coat, normal=coat_normal),
             Lobe('metal', color=base, tint=tint, weight=metallic, **shared),
             # Cycles tints each crossing by sqrt(base), so in and out come to base once; the
             # reflection is untinted.
@@ -245,33 +283,50 @@ class ClosureCompiler:
         ]
         closure = Closure([lobe for lobe in lobes if not _is_zero(lobe.weight)],
                           self._emission(node, context, 'Emission Color', 'Emission Strength'))
-        if not _is_zero(coat) and closure.emission != BLACK:
-            self.warn(f"Principled BSDF {where(node, context)}: emission under a coat is not "
-                      f"attenuated by it (Cycles attenuates it); rendered unattenuated")
+        if (not _is_zero(coat) or not _is_zero(sheen)) and closure.emission != BLACK:
+            self.warn(f"Principled BSDF {where(node, context)}: emission under a coat or sheen "
+                      f"is not attenuated by it (Cycles attenuates it); rendered unattenuated")
         alpha = v.clamp01(get('Alpha'))
         if isinstance(alpha, Reg) or alpha < 1.0:
             # Cycles: a transparent closure of weight 1 - alpha, and alpha times the rest.
-            emission_alpha = alpha
-            if is_varying(alpha) and closure.emission != BLACK:
-                self.warn(f"Principled BSDF {where(node, context)}: its emission is scaled by "
-                          f"an Alpha that varies over the surface; used the typed-in Alpha")
-                emission_alpha = min(max(float(node.inputs['Alpha'].default_value), 0.0), 1.0)
             # Cycles' order, top to bottom: alpha's pass-through first.
             closure = self.added(Closure([Lobe('transparent', color=(1.0, 1.0, 1.0),
                                                weight=v.math('SUBTRACT', 1.0, alpha))]),
-                                 self.scaled(closure, alpha, emission_alpha))
+                                 self.scaled(closure, alpha))
         return closure
+
+
+def conductor_fresnel(n: float, k: float, cos: float) -> float:
+    """Unpolarised reflectance of a conductor of complex IOR n + ik from air."""
+    import cmath
+    eta = complex(n, k)
+    cos_t = cmath.sqrt(1 - (1 - cos * cos) / (eta * eta))
+    rs = (cos - eta * cos_t) / (cos + eta * cos_t)
+    rp = (eta * cos - cos_t) / (eta * cos + cos_t)
+    return 0.5 * (abs(rs) ** 2 + abs(rp) ** 2)
+
+
+def conductor_f82(ior, extinction):
+    """(F0, F82 tint) per channel: the F82 model through the conductor's exact reflectance
+    at normal incidence and at cos = 1/7 (82 degrees), where tint = F(1/7) / Schlick(1/7)."""
+    mu = 1.0 / 7.0
+    f0 = tuple(conductor_fresnel(n, k, 1.0) for n, k in zip(ior, extinction))
+    f82 = tuple(conductor_fresnel(n, k, mu) for n, k in zip(ior, extinction))
+    tint = tuple(min(f / (f0_ + (1 - f0_) * (1 - mu) ** 5), 1.0) for f, f0_ in zip(f82, f0))
+    return f0, tint
 
 
 HANDLERS = {
     'BSDF_DIFFUSE': ClosureCompiler.diffuse,
     'BSDF_GLOSSY': ClosureCompiler.glossy,
+    'BSDF_METALLIC': ClosureCompiler.metallic,
     'BSDF_GLASS': ClosureCompiler.glass,
     'BSDF_REFRACTION': ClosureCompiler.refraction,
     'BSDF_TRANSLUCENT': ClosureCompiler.translucent,
     'BSDF_TRANSPARENT': ClosureCompiler.transparent,
     'SUBSURFACE_SCATTERING': ClosureCompiler.subsurface,
     'HOLDOUT': ClosureCompiler.holdout,
+    'BSDF_SHEEN': ClosureCompiler.sheen,
     'BSDF_PRINCIPLED': ClosureCompiler.principled,
     'EMISSION': ClosureCompiler.emission,
     'MIX_SHADER': ClosureCompiler.mix_shader,
