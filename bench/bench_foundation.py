@@ -395,12 +395,10 @@ def timing_calls(targets, times: dict):
 
 def build_parts():
     """The named steps inside Renderer(): what the build breakdown times."""
-    import embreex.mesh_construction as mesh_construction
-
     return [(SceneData, "validate", "SceneData.validate"),
             (native_scene, "scene_radius", "scene_radius"),
             (_core, "Scene", "core scene (_core.Scene)"),
-            (mesh_construction, "TriangleMesh", "embreex TriangleMesh"),
+            (native_scene, "attach_triangles", "embree mesh (shared buffers)"),
             (_core, "PathTracer", "workers (_core.PathTracer)")]
 
 

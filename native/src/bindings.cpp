@@ -145,6 +145,16 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
     return nb::ndarray<nb::numpy, const double>(v.data(), nd, shape, nb::handle());
 }
 
+// The film's interleaved sums as (groups, H, W, 3) for X or (groups, H, W) for w: strided
+// views of its (groups, H, W, 4) records.
+nb::ndarray<nb::numpy, const double> film_sums_view(const Film& f, bool colour) {
+    size_t shape[4] = {Film::kGroups, size_t(f.height()), size_t(f.width()), 3};
+    int64_t r = Film::kRecord;
+    int64_t strides[4] = {int64_t(f.pixels()) * r, int64_t(f.width()) * r, r, 1};
+    const double* base = f.sums().data() + (colour ? 0 : 3);
+    return nb::ndarray<nb::numpy, const double>(base, colour ? 4 : 3, shape, nb::handle(), strides);
+}
+
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -222,9 +232,9 @@ NB_MODULE(_core, m) {
                      nb::rv_policy::reference_internal)
         // The film's sums (film.h), views into the live film: per group, sum of w L and
         // of w; samples per grid cell and group; the one-pixel filter's sum of L^2.
-        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, true, true); },
+        .def_prop_ro("film_sum", [](PyPathTracer& t) { return film_sums_view(t.tracer->film(), true); },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.weight_sum(), f, true, false); },
+        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { return film_sums_view(t.tracer->film(), false); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_sum_sq", [](PyPathTracer& t) -> nb::object {
                          Film& f = t.tracer->film();

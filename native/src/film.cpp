@@ -72,8 +72,7 @@ float PixelFilter::sample(float u) const {
 Film::Film(int width, int height, float filter_width, bool splat)
     : width_(width), height_(height), filter_(filter_width), splat_(splat),
       grid_width_(width + 2 * margin()), grid_height_(height + 2 * margin()) {
-    sum_.assign(kGroups * 3 * pixels(), 0.0);
-    weight_.assign(kGroups * pixels(), 0.0);
+    sums_.assign(kGroups * kRecord * pixels(), 0.0);
     count_.assign(kGroups * cells(), 0.0);
     sum_sq_.assign(splat ? 0 : 3 * pixels(), 0.0);
 }
@@ -99,7 +98,7 @@ std::vector<double> Film::expected_weight() const {
 }
 
 void Film::clear() {
-    for (auto* v : {&sum_, &weight_, &count_, &sum_sq_})
+    for (auto* v : {&sums_, &count_, &sum_sq_})
         std::fill(v->begin(), v->end(), 0.0);
 }
 

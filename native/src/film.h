@@ -84,7 +84,8 @@ class PixelFilter {
 // independent: tempera.film uses them for an unbiased control variate that cancels the
 // noise of the random weight sums, and for the variance by batch means (splatting shares
 // each sample among neighbouring pixels, so per-pixel sums of squares no longer give it).
-// Per image pixel and group, in float64: sum of X = w L and sum of w; per cell of the
+// Per image pixel and group, in float64: sum of X = w L and sum of w, side by side (one
+// 32-byte record, so that a splat's tap touches one cache line, not two); per cell of the
 // sample grid and group, the number of samples, from which expected_weight() gives each
 // pixel's expected sum of weights D. With the one-pixel filter the grid is the image,
 // w = 1, D is the sample count, and a sum of L^2 gives the plain sample variance.
@@ -121,8 +122,9 @@ class Film {
 
     size_t pixels() const { return size_t(width_) * height_; }
     size_t cells() const { return size_t(grid_width_) * grid_height_; }
-    const std::vector<double>& sum() const { return sum_; }             // (groups, H, W, 3)
-    const std::vector<double>& weight_sum() const { return weight_; }   // (groups, H, W)
+    // (groups, H, W, 4): the sum of X (3) and the sum of w per pixel and group.
+    static constexpr int kRecord = 4;
+    const std::vector<double>& sums() const { return sums_; }
     const std::vector<double>& count() const { return count_; }         // (groups, grid H, W)
     // One-pixel filter only: sum of L^2 per pixel, (H, W, 3); empty when splatting.
     const std::vector<double>& sum_sq() const { return sum_sq_; }
@@ -133,10 +135,12 @@ class Film {
 
   private:
     void accumulate(int pixel, int group, const Vec3& v, float w) {
-        size_t i = size_t(group) * pixels() + size_t(pixel);
-        double* s = &sum_[3 * i];
-        for (int c = 0; c < 3; ++c) s[c] += double(w) * v[c];
-        weight_[i] += w;
+        double* s = &sums_[kRecord * (size_t(group) * pixels() + size_t(pixel))];
+        double dw = w;
+        s[0] += dw * v.x;
+        s[1] += dw * v.y;
+        s[2] += dw * v.z;
+        s[3] += dw;
     }
     int cell(float f, int cells) const {
         return std::min(std::max(int(std::floor(f)) + filter_.margin(), 0), cells - 1);
@@ -146,7 +150,7 @@ class Film {
     PixelFilter filter_;
     bool splat_;
     int grid_width_, grid_height_;
-    std::vector<double> sum_, weight_, count_, sum_sq_;
+    std::vector<double> sums_, count_, sum_sq_;
 };
 
 }  // namespace tempera

@@ -230,12 +230,11 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
     } else {
         int e = index - num_lamps;
-        int tri = scene.emitter_triangles[e];
+        const TriangleRecord& r = scene.triangle_records[size_t(scene.emitter_triangles[e])];
         // Uniform point on the triangle (the square-root warp).
         float su = std::sqrt(u1), b1 = 1.f - su, b2 = u2 * su;
-        Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
-        Vec3 q = v0 * (1.f - b1 - b2) + v1 * b1 + v2 * b2;
-        Vec3 ng = normalize(cross(v1 - v0, v2 - v0));
+        Vec3 q = r.v0 * (1.f - b1 - b2) + r.v1 * b1 + r.v2 * b2;
+        const Vec3& ng = r.ng;
         Vec3 w = q - p;
         float d2 = dot(w, w), dl = std::sqrt(d2);
         if (!(dl > 0.f)) return false;
@@ -243,7 +242,7 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         float cos_l = std::fabs(dot(out.wi, ng));  // emission is two-sided
         if (!(cos_l > 0.f)) return false;
         out.dist = dl;
-        out.radiance = scene.materials[scene.material_ids[tri]].emission;
+        out.radiance = scene.materials[r.material].emission;
         out.pdf = d2 / (cos_l * scene.emitter_area[e]);
         out.delta = false;
         out.on_triangle = true;
@@ -259,8 +258,7 @@ float environment_light_pdf(const Scene& scene, const Vec3& wi) {
 }
 
 float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, const Vec3& ng) {
-    if (scene.triangle_emitter.empty()) return 0.f;
-    int e = scene.triangle_emitter[triangle];
+    int e = scene.triangle_records[size_t(triangle)].emitter;
     if (e < 0) return 0.f;
     float cos_l = std::fabs(dot(wi, ng));
     if (!(cos_l > 0.f)) return 0.f;

@@ -27,6 +27,11 @@ class PathTracer final : public PathSource {
 
     bool start_path(int slot, CameraSample& sample) override;
     float sample(int slot, int dim) override { (void)dim; return rngs_[slot].uniform(); }
+    void samples(int slot, int dim, int count, float* out) override {
+        (void)dim;
+        Rng& rng = rngs_[slot];
+        for (int k = 0; k < count; ++k) out[k] = rng.uniform();
+    }
     void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) override;
 
   private:

@@ -41,6 +41,28 @@ Lamp unpack_lamp(const float* r) {
 
 }  // namespace
 
+void Scene::build_triangle_records() {
+    triangle_records.resize(size_t(num_triangles));
+    for (int t = 0; t < num_triangles; ++t) {
+        TriangleRecord& r = triangle_records[size_t(t)];
+        const int32_t* idx = triangles + 3 * size_t(t);
+        r.v0 = load3(positions + 3 * size_t(idx[0]));
+        r.v1 = load3(positions + 3 * size_t(idx[1]));
+        r.v2 = load3(positions + 3 * size_t(idx[2]));
+        Vec3 ng = cross(r.v1 - r.v0, r.v2 - r.v0);
+        float len = length(ng);
+        r.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
+        r.material = material_ids[t];
+        r.emitter = -1;
+        const float* n = normals + 9 * size_t(t);
+        bool same = true;
+        for (int k = 0; k < 3; ++k) same &= n[k] == n[3 + k] && n[k] == n[6 + k];
+        // Used as is only when it is a unit vector, as the interpolation would make it.
+        float n_len = length(load3(n));
+        r.flat = same && std::fabs(n_len - 1.f) <= 1e-6f ? 1 : 0;
+    }
+}
+
 void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_records,
                   int num_lamps, const float* light_powers) {
     lobes.clear();
@@ -61,19 +83,17 @@ void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_r
         lamps.push_back(unpack_lamp(light_records + i * kLightRecord));
         power.push_back(std::max(double(light_powers[i]), 0.0));
     }
+    build_triangle_records();
     // Emissive triangles join the light distribution, weighted by their two-sided power.
     emitter_triangles.clear();
     emitter_area.clear();
-    triangle_emitter.clear();
     for (int t = 0; t < num_triangles; ++t) {
-        const Material& m = materials[material_ids[t]];
-        float lum = luminance(m.emission);
+        TriangleRecord& r = triangle_records[size_t(t)];
+        float lum = luminance(materials[r.material].emission);
         if (!(lum > 0.f)) continue;
-        Vec3 e1 = vertex(t, 1) - vertex(t, 0), e2 = vertex(t, 2) - vertex(t, 0);
-        float area = 0.5f * length(cross(e1, e2));
+        float area = 0.5f * length(cross(r.v1 - r.v0, r.v2 - r.v0));
         if (!(area > 0.f)) continue;
-        if (triangle_emitter.empty()) triangle_emitter.assign(num_triangles, -1);
-        triangle_emitter[t] = int32_t(emitter_triangles.size());
+        r.emitter = int32_t(emitter_triangles.size());
         emitter_triangles.push_back(t);
         emitter_area.push_back(area);
         power.push_back(double(lum) * area * 2.0 * kPi);
@@ -105,7 +125,8 @@ SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec
     // They are clamped, not rejected, because the hit is known to exist; the position is
     // then rebuilt from barycentrics, which keeps it on the triangle's plane to within a few
     // ULPs of its coordinates (what the ray-origin offset assumes).
-    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    const TriangleRecord& r = scene.triangle_records[size_t(tri)];
+    const Vec3 &v0 = r.v0, &v1 = r.v1, &v2 = r.v2;
     Vec3 e1 = v1 - v0, e2 = v2 - v0;
     Vec3 pv = cross(d, e2);
     float det = dot(e1, pv);
@@ -124,10 +145,12 @@ SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec
     h.b1 = b1;
     h.b2 = b2;
     h.p = v0 * b0 + v1 * b1 + v2 * b2;
-    Vec3 ng = cross(e1, e2);
-    float len = length(ng);
-    h.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
+    h.ng = r.ng;
     const float* n = scene.normals + 9 * size_t(tri);
+    if (r.flat) {
+        h.ns = load3(n);
+        return h;
+    }
     Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
     float ns_len = length(ns);
     h.ns = ns_len > 0.f ? ns / ns_len : h.ng;

@@ -38,6 +38,20 @@ struct Lamp {
     float sun_cos_max = 1;      // sun: cos of the half-angle
 };
 
+// What a hit needs of its triangle, in one cache line: the corners as exported (so the
+// reconstruction's arithmetic is exactly that on the shared vertex array), the unit
+// geometric normal, and the triangle's material and emitter. The exporter's arrays stay the
+// source; these are derived in Scene::build (64 bytes per triangle). Measured on the Cornell
+// box: the index and three vertex gathers, the cross product and its normalisation were
+// 6% of a worker's time, and the material and emitter lookups two more dependent loads.
+struct alignas(64) TriangleRecord {
+    Vec3 v0, v1, v2;
+    Vec3 ng;              // unit (v1 - v0) x (v2 - v0), or +z for a degenerate triangle
+    int32_t material;
+    int32_t emitter;      // index into Scene::emitter_triangles, or -1
+    int32_t flat;         // the three corner normals are equal: ns is the first, as given
+};
+
 struct Scene {
     // Geometry, borrowed from numpy arrays.
     const float* positions = nullptr;
@@ -73,7 +87,6 @@ struct Scene {
     std::vector<float> emitter_area;
     std::vector<double> light_cdf;       // size lamps + emitters, last entry 1
     std::vector<float> light_pmf;
-    std::vector<int32_t> triangle_emitter;  // triangle -> emitter index, or -1 (only if any)
 
     int num_lights() const { return int(light_pmf.size()); }
     bool has_lamps() const { return !lamps.empty(); }
@@ -81,12 +94,18 @@ struct Scene {
     bool environment_is_light = false;
     float environment_pmf() const { return environment_is_light ? light_pmf.back() : 0.f; }
 
+    std::vector<TriangleRecord> triangle_records;  // per triangle, built by build()
+
     Vec3 vertex(int tri, int corner) const {
-        return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));
+        const TriangleRecord& r = triangle_records[size_t(tri)];
+        return corner == 0 ? r.v0 : (corner == 1 ? r.v1 : r.v2);
     }
     // Builds the lobe/material/lamp tables and the light distribution; throws on bad input.
     void build(std::vector<MaterialDesc> material_descs, const float* light_records,
                int num_lamps, const float* light_powers);
+
+  private:
+    void build_triangle_records();
 };
 
 // A ray's hit, reconstructed from the triangle embree reported.

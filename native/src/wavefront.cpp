@@ -106,7 +106,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         finished_.push_back(slot);
         return;
     }
-    const Material& mat = scene_.materials[scene_.material_ids[tri]];
+    const Material& mat = scene_.materials[scene_.triangle_records[size_t(tri)].material];
     if (!is_black(mat.emission)) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
@@ -133,10 +133,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr);
     int b = ps.depth;
-    float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
-          u_l2 = dim(slot, b, kDimLightV);
+    float u[kDimsPerHit];
+    source_.samples(slot, kDimsCamera + b * kDimsPerBounce, kDimsPerHit, u);
     LightSample ls;
-    if (bsdf.has_smooth_lobe() && sample_light(scene_, hit.p, u_sel, u_l1, u_l2, ls)) {
+    if (bsdf.has_smooth_lobe() &&
+        sample_light(scene_, hit.p, u[kDimLightSelect], u[kDimLightU], u[kDimLightV], ls)) {
         float bsdf_pdf;
         Vec3 f = bsdf.eval(ls.wi, bsdf_pdf);
         if (!is_black(f)) {
@@ -171,7 +172,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         }
     }
     BsdfSample bs;
-    if (!bsdf.sample(dim(slot, b, kDimLobe), dim(slot, b, kDimBsdfU), dim(slot, b, kDimBsdfV), bs)) {
+    if (!bsdf.sample(u[kDimLobe], u[kDimBsdfU], u[kDimBsdfV], bs)) {
         finished_.push_back(slot);
         return;
     }

@@ -28,6 +28,7 @@ enum SampleDim : int {
     // Per bounce, from kDimsCamera + bounce * kDimsPerBounce:
     kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
     kDimBsdfV = 5, kDimRoulette = 6,
+    kDimsPerHit = 6,  // the light's and the BSDF's, drawn together (PathSource::samples)
     kDimsPerBounce = 7,
 };
 
@@ -38,6 +39,11 @@ class PathSource {
     // A new path for this slot, or false when the source has none to give now.
     virtual bool start_path(int slot, CameraSample& sample) = 0;
     virtual float sample(int slot, int dim) = 0;
+    // Dimensions dim .. dim + count - 1 at once, in that order: one call where the wavefront
+    // needs several (the light's and the BSDF's numbers of a bounce).
+    virtual void samples(int slot, int dim, int count, float* out) {
+        for (int k = 0; k < count; ++k) out[k] = sample(slot, dim + k);
+    }
     // A hint that the slot's path will soon read dimensions from `dim` on, so a source that
     // keeps per-slot state can fetch it into cache while other paths are being shaded.
     virtual void prefetch(int slot, int dim) const { (void)slot; (void)dim; }

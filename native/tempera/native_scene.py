@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 
 from . import _core
+from .embree_geometry import attach_triangles
 from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 from .shading import Program
@@ -97,7 +98,6 @@ class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
     def __init__(self, data: SceneData, splat_filter: bool = True):
-        import embreex.mesh_construction as mesh_construction
         import embreex.rtcore_scene as rtcore_scene
 
         data.validate()
@@ -138,9 +138,12 @@ class NativeScene:
             world_texture=data.world.texture,
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
-        self.embree = rtcore_scene.EmbreeScene()
         if data.num_triangles:
-            mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)
+            # Embree reads its own copy of the arrays (embree_geometry.py says why not
+            # embreex's TriangleMesh); self.embree_buffers keeps it alive.
+            self.embree, self.embree_buffers = attach_triangles(data.positions, data.triangles)
+        else:
+            self.embree, self.embree_buffers = rtcore_scene.EmbreeScene(), None
         # embree builds its BVH on the first query; do it now, before workers share it.
         probe = np.zeros((1, 3), np.float32)
         self.embree.run(probe, np.array([[0, 0, 1]], np.float32))

@@ -228,15 +228,15 @@ class Renderer:
         stopped = False
         with lock:
             n = worker.start()
+        # embreex returns int32 hits and occlusion flags and only reads the shadow rays'
+        # tfar (an OCCLUDED query never writes it), so the buffers go in as they are: no
+        # casts, no copies.
         while n:
-            prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
+            prim = embree.run(o[:n], d[:n])
             with lock:
                 m = worker.intersect_done(prim)
-            if m:
-                occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
-                occluded = occluded.astype(np.int32, copy=False)
-            else:
-                occluded = no_occlusion
+            occluded = (embree.run(so[:m], sd[:m], dists=st[:m], query="OCCLUDED") if m
+                        else no_occlusion)
             with lock:
                 n = worker.occlusion_done(occluded)
             if not stopped and (self._cancelled or
