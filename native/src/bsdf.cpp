@@ -328,6 +328,16 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     Vec3 wi;
     switch (c.model) {
         case Model::Lambert:
+            wi = cosine_hemisphere(u1, u2);
+            if (num_ == 1) {
+                // A lone Lambert lobe (most constant materials): f |cos| / pdf is its weight,
+                // so the eval() below would only recompute it (measured: 40% of sample()).
+                Vec3 wi_world = frame_.to_world(wi);
+                if (!(wi.z > 0.f) || !(dot(wi_world, ng_) > 0.f) || is_black(c.weight)) return false;
+                out = {wi_world, c.weight, wi.z * kInvPi, false};
+                return is_finite(out.weight);
+            }
+            break;
         case Model::OrenNayar:
             wi = cosine_hemisphere(u1, u2);
             break;

@@ -17,6 +17,16 @@
 
 namespace tempera {
 
+// floor and ceil to int without a libm call (the portable build has no SSE4.1 rounding).
+inline int floor_to_int(float f) {
+    int i = int(f);
+    return float(i) > f ? i - 1 : i;
+}
+inline int ceil_to_int(float f) {
+    int i = int(f);
+    return float(i) < f ? i + 1 : i;
+}
+
 // Where a sample's ray crosses the film, in pixels (x right, y down; pixel (i, j) covers
 // [i, i+1) x [j, j+1)), and the image pixel it belongs to: the one it was generated for
 // with the one-pixel filter, the one under it (clamped to the image) when splatting.
@@ -67,8 +77,8 @@ class PixelFilter {
     static constexpr int kTable = 1024;
     // The pixels in [0, size) whose centre lies within the window of f: their weights.
     int taps(float f, int size, int& first, std::array<float, kMaxTaps>& w) const {
-        int lo = std::max(int(std::ceil(f - 0.5f - width_)), 0);
-        int hi = std::min(int(std::floor(f - 0.5f + width_)), size - 1);
+        int lo = std::max(ceil_to_int(f - 0.5f - width_), 0);
+        int hi = std::min(floor_to_int(f - 0.5f + width_), size - 1);
         first = lo;
         int n = 0;
         for (int i = lo; i <= hi && n < kMaxTaps; ++i) w[n++] = weight(f - (float(i) + 0.5f));
@@ -143,7 +153,7 @@ class Film {
         s[3] += dw;
     }
     int cell(float f, int cells) const {
-        return std::min(std::max(int(std::floor(f)) + filter_.margin(), 0), cells - 1);
+        return std::min(std::max(floor_to_int(f) + filter_.margin(), 0), cells - 1);
     }
 
     int width_, height_;

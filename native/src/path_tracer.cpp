@@ -1,8 +1,18 @@
 #include "path_tracer.h"
 
 #include <cmath>
+#include <limits>
 
 namespace tempera {
+
+namespace {
+// The float just below v (std::nextafter towards -inf, without its libm call).
+inline float next_below(float v) {
+    if (v > 0.f) return bits_float(float_bits(v) - 1u);
+    if (v == 0.f) return -std::numeric_limits<float>::denorm_min();
+    return bits_float(float_bits(v) + 1u);
+}
+}  // namespace
 
 PathTracer::PathTracer(const Scene& scene, uint64_t seed, int worker, int num_workers,
                        int64_t spp, int capacity)
@@ -37,8 +47,8 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
         cell_position(cell, pass, ux, uy);
         // Kept below the cell's far edge, where float rounding of x + u could otherwise
         // land it in the next cell.
-        sample.film_x = std::min(float(x) + ux, std::nextafter(float(x + 1), float(x)));
-        sample.film_y = std::min(float(y) + uy, std::nextafter(float(y + 1), float(y)));
+        sample.film_x = std::min(float(x) + ux, next_below(float(x + 1)));
+        sample.film_y = std::min(float(y) + uy, next_below(float(y + 1)));
         int px = std::min(std::max(x, 0), scene_.camera.width - 1);
         int py = std::min(std::max(y, 0), scene_.camera.height - 1);
         sample.pixel = py * scene_.camera.width + px;
