@@ -27,6 +27,7 @@ class PathTracer final : public PathSource {
 
     bool start_path(int slot, CameraSample& sample) override;
     float sample(int slot, int dim) override { (void)dim; return rngs_[slot].uniform(); }
+    void prefetch(int slot, int dim) const override { (void)dim; __builtin_prefetch(&rngs_[slot], 1); }
     void samples(int slot, int dim, int count, float* out) override {
         (void)dim;
         Rng& rng = rngs_[slot];

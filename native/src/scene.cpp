@@ -120,41 +120,4 @@ void Scene::build(std::vector<MaterialDesc> material_descs, const float* light_r
     if (!light_cdf.empty()) light_cdf.back() = 1.0;
 }
 
-SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d) {
-    // Möller–Trumbore on the triangle embree chose: we only need t and the barycentrics.
-    // They are clamped, not rejected, because the hit is known to exist; the position is
-    // then rebuilt from barycentrics, which keeps it on the triangle's plane to within a few
-    // ULPs of its coordinates (what the ray-origin offset assumes).
-    const TriangleRecord& r = scene.triangle_records[size_t(tri)];
-    const Vec3 &v0 = r.v0, &v1 = r.v1, &v2 = r.v2;
-    Vec3 e1 = v1 - v0, e2 = v2 - v0;
-    Vec3 pv = cross(d, e2);
-    float det = dot(e1, pv);
-    float inv = det != 0.f ? 1.f / det : 0.f;
-    Vec3 tv = o - v0;
-    float b1 = dot(tv, pv) * inv;
-    Vec3 qv = cross(tv, e1);
-    float b2 = dot(d, qv) * inv;
-    float t = dot(e2, qv) * inv;
-    b1 = std::min(std::max(b1, 0.f), 1.f);
-    b2 = std::min(std::max(b2, 0.f), 1.f - b1);
-    float b0 = 1.f - b1 - b2;
-    SurfaceHit h;
-    h.triangle = tri;
-    h.t = std::max(t, 0.f);
-    h.b1 = b1;
-    h.b2 = b2;
-    h.p = v0 * b0 + v1 * b1 + v2 * b2;
-    h.ng = r.ng;
-    const float* n = scene.normals + 9 * size_t(tri);
-    if (r.flat) {
-        h.ns = load3(n);
-        return h;
-    }
-    Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
-    float ns_len = length(ns);
-    h.ns = ns_len > 0.f ? ns / ns_len : h.ng;
-    return h;
-}
-
 }  // namespace tempera

@@ -198,8 +198,16 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
     stats_.rays += uint64_t(count);
     num_rays_ = 0;
     num_shadow_ = 0;
-    constexpr int kLookahead = 8;  // rays ahead whose sampler state is fetched early
+    // Rays ahead whose state is fetched early: the sampler's, the path's and the hit
+    // triangle's lie at scattered addresses. Measured (perf, Cornell box): without the
+    // path's prefetch, its first load was a quarter of shade()'s own time.
+    constexpr int kLookahead = 8, kPathLookahead = 16;
     for (int i = 0; i < count; ++i) {
+        if (i + kPathLookahead < count) {
+            __builtin_prefetch(&paths_[ray_slot_[i + kPathLookahead]]);
+            int tri = prim[i + kPathLookahead];
+            if (tri >= 0) __builtin_prefetch(&scene_.triangle_records[size_t(tri)]);
+        }
         if (i + kLookahead < count) {
             int ahead = ray_slot_[i + kLookahead];
             source_.prefetch(ahead, kDimsCamera + paths_[ahead].depth * kDimsPerBounce);
