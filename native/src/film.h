@@ -120,6 +120,27 @@ class Film {
                              [&](int pixel, float w) { accumulate(pixel, group, value, w); });
     }
 
+    // Fetches the lines add() will write for this sample: its count and the first two
+    // lines of each footprint row (a row of 3 or 4 taps spans at most 128 bytes).
+    void prefetch(const CameraSample& s, int group) const {
+        if (!splat_) {
+            __builtin_prefetch(&sums_[kRecord * (size_t(group) * pixels() + size_t(s.pixel))], 1);
+            return;
+        }
+        int cx = cell(s.film_x, grid_width_), cy = cell(s.film_y, grid_height_);
+        __builtin_prefetch(&count_[size_t(group) * cells() + size_t(cy) * grid_width_ + cx], 1);
+        float w = filter_.width();
+        int x0 = std::max(ceil_to_int(s.film_x - 0.5f - w), 0);
+        int y0 = std::max(ceil_to_int(s.film_y - 0.5f - w), 0);
+        int y1 = std::min(floor_to_int(s.film_y - 0.5f + w), height_ - 1);
+        if (x0 >= width_) return;
+        for (int y = y0; y <= y1 && y < y0 + 4; ++y) {
+            const double* p = &sums_[kRecord * (size_t(group) * pixels() + size_t(y) * width_ + x0)];
+            __builtin_prefetch(p, 1);
+            __builtin_prefetch(p + 8, 1);
+        }
+    }
+
     int width() const { return width_; }
     int height() const { return height_; }
     bool splats() const { return splat_; }

@@ -34,6 +34,9 @@ class PathTracer final : public PathSource {
         for (int k = 0; k < count; ++k) out[k] = rng.uniform();
     }
     void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) override;
+    void prefetch_finish(int slot, const CameraSample& sample) const override {
+        film_.prefetch(sample, group_[slot]);
+    }
 
   private:
     static constexpr int64_t kChunk = 1024;

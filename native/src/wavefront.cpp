@@ -225,7 +225,18 @@ int Wavefront::occlusion_done(const int32_t* occluded, int m) {
     for (int j = 0; j < count; ++j)
         if (occluded[j] != 0) paths_[shadow_slot_[j]].radiance += shadow_value_[j];  // -1: clear
     num_shadow_ = 0;
-    for (int slot : finished_) {
+    // Finished paths are scattered over the slots, and their samples over the film: fetch
+    // both ahead (perf: the first loads of each were a quarter of the film's time).
+    constexpr int kPathAhead = 8, kFilmAhead = 4;
+    int finished = int(finished_.size());
+    for (int i = 0; i < std::min(kPathAhead, finished); ++i) __builtin_prefetch(&paths_[finished_[i]]);
+    for (int i = 0; i < std::min(kFilmAhead, finished); ++i)
+        source_.prefetch_finish(finished_[i], paths_[finished_[i]].camera);
+    for (int i = 0; i < finished; ++i) {
+        if (i + kPathAhead < finished) __builtin_prefetch(&paths_[finished_[i + kPathAhead]]);
+        if (i + kFilmAhead < finished)
+            source_.prefetch_finish(finished_[i + kFilmAhead], paths_[finished_[i + kFilmAhead]].camera);
+        int slot = finished_[i];
         stats_.paths += 1;
         source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance);
     }

@@ -47,6 +47,8 @@ class PathSource {
     // A hint that the slot's path will soon read dimensions from `dim` on, so a source that
     // keeps per-slot state can fetch it into cache while other paths are being shaded.
     virtual void prefetch(int slot, int dim) const { (void)slot; (void)dim; }
+    // A hint that finish_path will soon be called for this sample (to fetch its film lines).
+    virtual void prefetch_finish(int slot, const CameraSample& sample) const { (void)slot; (void)sample; }
     // radiance may be non-finite: the source decides how to reject and count it.
     virtual void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) = 0;
 };
