@@ -216,8 +216,11 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
                   LightSample& out) {
     int n = scene.num_lights();
     if (n == 0) return false;
-    auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
-    int index = std::min(int(it - scene.light_cdf.begin()), n - 1);
+    int index = 0;  // one light (the common case) needs no search
+    if (n > 1) {
+        auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
+        index = std::min(int(it - scene.light_cdf.begin()), n - 1);
+    }
     float p_select = scene.light_pmf[index];
     if (!(p_select > 0.f)) return false;
     int num_lamps = int(scene.lamps.size());
