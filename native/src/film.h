@@ -116,8 +116,16 @@ class Film {
         }
         int cx = cell(s.film_x, grid_width_), cy = cell(s.film_y, grid_height_);
         count_[size_t(group) * cells() + size_t(cy) * grid_width_ + cx] += 1.0;
-        filter_.for_each_tap(s.film_x, s.film_y, width_, height_,
-                             [&](int pixel, float w) { accumulate(pixel, group, value, w); });
+        double* base = &sums_[kRecord * size_t(group) * pixels()];
+        double vx = value.x, vy = value.y, vz = value.z;
+        filter_.for_each_tap(s.film_x, s.film_y, width_, height_, [&](int pixel, float w) {
+            double* r = base + kRecord * size_t(pixel);
+            double dw = w;
+            r[0] += dw * vx;
+            r[1] += dw * vy;
+            r[2] += dw * vz;
+            r[3] += dw;
+        });
     }
 
     // Fetches the lines add() will write for this sample: its count and the first two

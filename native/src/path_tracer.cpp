@@ -16,7 +16,7 @@ inline float next_below(float v) {
 
 PathTracer::PathTracer(const Scene& scene, uint64_t seed, int worker, int num_workers,
                        int64_t spp, int capacity)
-    : scene_(scene), seed_(seed), worker_(worker), num_workers_(num_workers),
+    : scene_(scene), seed_(seed), seed_mix_(mix64(seed)), worker_(worker), num_workers_(num_workers),
       film_(scene.camera.width, scene.camera.height, scene.filter_width, scene.splat_filter),
       cells_(int64_t(film_.grid_width()) * film_.grid_height()), rngs_(capacity),
       group_(capacity, 0),
@@ -35,7 +35,7 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
     if (total_samples_ >= 0 && s >= total_samples_) return false;
     ++in_chunk_;
     Rng& rng = rngs_[slot];
-    rng.seed(hash_key(seed_, uint64_t(s)), 0);
+    rng.seed(key(uint64_t(s)), 0);
     int64_t cell = s % cells_, pass = s / cells_;
     group_[slot] = int8_t(pass % Film::kGroups);
     int m = film_.margin();
@@ -67,7 +67,7 @@ void PathTracer::cell_position(int64_t cell, int64_t pass, float& ux, float& uy)
     // so a pixel's sum of weights stays close to its expectation (docs/ALGORITHM.md,
     // "The film").
     constexpr double kPhi2 = 1.32471795724474602596;  // the plastic number
-    Rng shift(hash_key(seed_, uint64_t(cell), kCellShiftTag + uint64_t(pass % Film::kGroups)), 0);
+    Rng shift(key(uint64_t(cell), kCellShiftTag + uint64_t(pass % Film::kGroups)), 0);
     double k = double(pass / Film::kGroups);
     double sx = shift.uniform_double() + k / kPhi2;
     double sy = shift.uniform_double() + k / (kPhi2 * kPhi2);

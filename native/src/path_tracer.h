@@ -43,8 +43,10 @@ class PathTracer final : public PathSource {
     static constexpr uint64_t kCellShiftTag = 0x63656c6c;  // "cell": the R2 shifts' stream
     // Where the pass-th sample of a cell lies in it, in [0, 1)^2 (splatting only).
     void cell_position(int64_t cell, int64_t pass, float& ux, float& uy) const;
+    // hash_key(seed_, b, c), with the seed's own mixing done once (the same value).
+    uint64_t key(uint64_t b, uint64_t c = 0) const { return mix64(mix64(seed_mix_ ^ b) ^ c); }
     const Scene& scene_;
-    uint64_t seed_;
+    uint64_t seed_, seed_mix_;
     int worker_, num_workers_;
     int64_t total_samples_;   // -1: unlimited
     int64_t chunk_ = 0, in_chunk_ = 0;
