@@ -36,10 +36,24 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
     ++in_chunk_;
     Rng& rng = rngs_[slot];
     rng.seed(key(uint64_t(s)), 0);
-    int64_t cell = s % cells_, pass = s / cells_;
+    // s's cell, pass and grid position, kept up incrementally from the previous sample: four
+    // 64-bit divisions per path were a visible share of starting one (perf).
+    if (s != cursor_.s) {
+        cursor_ = {s, s % cells_, s / cells_, 0, 0};
+        cursor_.x = int(cursor_.cell % film_.grid_width());
+        cursor_.y = int(cursor_.cell / film_.grid_width());
+    }
+    int64_t cell = cursor_.cell, pass = cursor_.pass;
     group_[slot] = int8_t(pass % Film::kGroups);
     int m = film_.margin();
-    int x = int(cell % film_.grid_width()) - m, y = int(cell / film_.grid_width()) - m;
+    int x = cursor_.x - m, y = cursor_.y - m;
+    cursor_.s += 1;
+    cursor_.cell += 1;
+    if (++cursor_.x == film_.grid_width()) {
+        cursor_.x = 0;
+        cursor_.y += 1;
+    }
+    if (cursor_.cell == cells_) cursor_ = {cursor_.s, 0, pass + 1, 0, 0};
     // The dimension layout: the position in the cell, then the filter offset.
     float ux = rng.uniform(), uy = rng.uniform();
     float fx = rng.uniform(), fy = rng.uniform();

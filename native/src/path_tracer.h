@@ -50,6 +50,10 @@ class PathTracer final : public PathSource {
     int worker_, num_workers_;
     int64_t total_samples_;   // -1: unlimited
     int64_t chunk_ = 0, in_chunk_ = 0;
+    struct Cursor {
+        int64_t s, cell, pass;  // the next sample index s = pass * cells_ + cell
+        int x, y;               // cell = y * grid width + x
+    } cursor_{-1, 0, 0, 0, 0};
     Film film_;
     int64_t cells_;           // of the film's sample grid
     std::vector<Rng> rngs_;
