@@ -209,10 +209,11 @@ SPLIT_PARTS = {"embree INTERSECT": "ray", "native intersect_done": "ray",
 def worker_time_split(scene: NativeScene, seconds: float) -> dict:
     """Drive one worker by hand, as Renderer._drive does, and time every call.
 
-    Python overhead is what the loop spends outside the embree and native calls: slicing,
-    dtype casts, the tfar copy and the loop itself.
+    Every call is timed by the thread's CPU clock, so that time other processes take from
+    this core is not charged to any part. Python overhead is what the loop spends outside
+    the embree and native calls: slicing and the loop itself.
     """
-    clock = time.perf_counter
+    clock = time.thread_time
     spent = dict.fromkeys(SPLIT_PARTS, 0.0)
 
     def timed(part, function, *args, **kwargs):
@@ -231,11 +232,10 @@ def worker_time_split(scene: NativeScene, seconds: float) -> dict:
     n = timed("native occlusion_done", worker.start)  # start() refills like occlusion_done
     while n:
         prim = timed("embree INTERSECT", embree.run, o[:n], d[:n])
-        m = timed("native intersect_done", worker.intersect_done, prim.astype(np.int32, copy=False))
+        m = timed("native intersect_done", worker.intersect_done, prim)
         if m:
-            occluded = timed("embree OCCLUDED", embree.run, so[:m], sd[:m],
-                             dists=st[:m].copy(), query="OCCLUDED")
-            occluded = occluded.astype(np.int32, copy=False)
+            occluded = timed("embree OCCLUDED", embree.run, so[:m], sd[:m], dists=st[:m],
+                             query="OCCLUDED")
         else:
             occluded = no_occlusion
         n = timed("native occlusion_done", worker.occlusion_done, occluded)
@@ -410,20 +410,20 @@ def first_image(segments: int, rings: int) -> dict:
     peak_is_fresh = reset_peak_rss()
     baseline = status_kib("VmRSS")
     parts = {}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     data = export_scene(depsgraph)
     t1 = time.perf_counter()
     with timing_calls(build_parts(), parts):
         renderer = Renderer(data, RenderSettings(spp=1))
     t2 = time.perf_counter()
     snap = renderer.run()
-    t3 = time.perf_counter()
+    t3, cpu3 = time.perf_counter(), time.process_time()
     peak = status_kib("VmHWM")
     # What the named parts leave: mostly embree's BVH build, which runs on the first query.
     parts["embree BVH build and the rest"] = max((t2 - t1) - sum(parts.values()), 0.0)
     triangles = data.num_triangles
     return {"triangles": triangles, "export": t1 - t0, "build": t2 - t1, "snapshot": t3 - t2,
-            "total": t3 - t0, "build_parts": parts,
+            "total": t3 - t0, "total_cpu": cpu3 - cpu0, "build_parts": parts,
             "peak_increase_bytes": 1024 * (peak - baseline),
             "bytes_per_triangle": 1024 * (peak - baseline) / max(triangles, 1),
             "peak_is_fresh": peak_is_fresh, "image_mean": float(snap.image[..., :3].mean()),
@@ -529,7 +529,7 @@ def embree_table(r: dict) -> str:
                      f"**{100 * median_ratio(r, 'embree', i):.0f}%**",
                      f"{100 * median_ratio(r, 'embree per CPU-second', i):.0f}%"])
     return table(["threads", "Tempera M samples/s", "Tempera M rays/s", "embreex raw M rays/s",
-                  "Tempera / embreex (target >= 70%)", "the same per CPU-second"], rows)
+                  "Tempera / embreex (target >= 80%)", "the same per CPU-second"], rows)
 
 
 def ratio_rounds_line(r: dict) -> str:
@@ -565,7 +565,8 @@ def big_table(r: dict) -> str:
     rows = [["export (export_scene)", f"{b['export']:.3f} s"],
             ["native + embree build (Renderer())", f"{b['build']:.3f} s"],
             ["first snapshot (1 spp, run + snapshot)", f"{b['snapshot']:.3f} s"],
-            ["**export to first image**", f"**{b['total']:.3f} s** (target < 1.5 s)"],
+            ["**export to first image**", f"**{b['total']:.3f} s** (target < 1.0 s)"],
+            ["the same, CPU time of all threads", f"{b['total_cpu']:.3f} s"],
             ["peak RSS increase", f"{b['peak_increase_bytes'] / 2**20:.0f} MiB"],
             ["**peak memory per triangle**",
              f"**{b['bytes_per_triangle']:.0f} bytes** (target < 400)"]]
@@ -632,7 +633,7 @@ Load average (1, 5, 15 min) on {m['cores (nproc)']} cores: {r['load_before']} be
   shadow rays), replayed through `embree.run` alone: INTERSECT with no output argument, and OCCLUDED
   with dists, with the same batch sizes. With 2 threads, each Python thread replays every
   batch. Tempera's rays/s over this figure is the share of embreex's throughput it reaches
-  (target >= 70%).
+  (target >= 80%, issue 10).
 - **Cycles**: the same file with Cycles on the CPU, `samples=N`, no denoising, no adaptive
   sampling, the same resolution and max_bounces, `threads_mode='FIXED'`. Gross samples/s is
   N x pixels / wall time of `bpy.ops.render.render()`. The 1-spp time is its fixed cost per
@@ -642,8 +643,8 @@ Load average (1, 5, 15 min) on {m['cores (nproc)']} cores: {r['load_before']} be
   cores away, though it still counts a core that runs slower because it is shared. Cycles
   gets no such ratio: its CPU time over wall time (last column) can exceed its thread count
   (busy threads that do not make it faster), which would make such a ratio unfair to it.
-- **Time split**: one worker driven by hand as `Renderer._drive` does, every call timed.
-  Python overhead is the rest of the loop (slicing, dtype casts, the tfar copy).
+- **Time split**: one worker driven by hand as `Renderer._drive` does, every call timed by
+  the thread's CPU clock (`time.thread_time`). Python overhead is the rest of the loop.
 - **1M triangles**: a torus built from arrays (with a UV map), a camera and a point lamp,
   64x64. Export to first image is `export_scene` + `Renderer(spp=1)` + `run()` (which ends
   with the snapshot); times are medians over {b['rounds']} fresh builds of the scene. Peak

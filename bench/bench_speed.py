@@ -6,7 +6,8 @@ Per scene (cornell_area, caustic, indirect_door; 128x128, their own max bounces)
 1. One path-tracing worker driven by hand, as Renderer._drive drives it, every call timed by
    the thread's CPU clock: native shading (intersect_done) in ns per camera or bounce ray,
    the rest of the core (occlusion_done: shadow results, the film, new camera rays) per
-   shadow ray, and the worker's traced rays per CPU-second.
+   path, all of the core per traced ray (camera, bounce and shadow rays), and the worker's
+   traced rays per CPU-second.
 2. embreex alone, replaying the ray batches that worker traced (its first steps), on one
    thread: raw rays per CPU-second. The worker's rate over it is the share of embree's
    throughput the path tracer reaches (target >= 80%).
@@ -73,7 +74,9 @@ def worker_split(scene: NativeScene, seconds: float) -> dict:
     rays, shadow = int(stats["rays"]), int(stats["shadow_rays"])
     return {"cpu": total, "rays": rays, "shadow_rays": shadow,
             "shading_ns_per_ray": 1e9 * spent["intersect_done"] / rays,
-            "occlusion_done_ns_per_shadow_ray": 1e9 * spent["occlusion_done"] / max(shadow, 1),
+            "occlusion_done_ns_per_path": 1e9 * spent["occlusion_done"] / int(stats["paths"]),
+            "core_ns_per_traced_ray": 1e9 * (spent["intersect_done"] + spent["occlusion_done"])
+                                      / (rays + shadow),
             "embree_ns_per_ray": 1e9 * spent["intersect"] / rays,
             "embree_ns_per_shadow_ray": 1e9 * spent["occluded"] / max(shadow, 1),
             "core_share": (spent["intersect_done"] + spent["occlusion_done"]) / total,
@@ -149,7 +152,8 @@ def main(argv=None) -> None:
                                                "samples_per_cpu_second")}
         results["scenes"][name] = r
         print(f"{name}: shading {median(splits, 'shading_ns_per_ray'):.0f} ns/ray, "
-              f"occlusion_done {median(splits, 'occlusion_done_ns_per_shadow_ray'):.0f} ns/shadow ray, "
+              f"occlusion_done {median(splits, 'occlusion_done_ns_per_path'):.0f} ns/path, "
+              f"core {median(splits, 'core_ns_per_traced_ray'):.0f} ns/traced ray, "
               f"embree {median(splits, 'embree_ns_per_ray'):.0f} ns/ray; "
               f"PT / embreex raw {statistics.median(r['pt_over_embree']):.2f}; "
               f"REMLT / PT rays {statistics.median(r['remlt_over_pt_rays']):.2f}; "

@@ -112,9 +112,13 @@ def _corner_colors(mesh, corners, corner_vert):
 
 
 def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """table[index] for a 2-D table: np.take gathers whole rows about 3x faster than fancy
-    indexing (measured on 3M corners of a 1M-triangle mesh: 16 ms against 47 ms)."""
-    return np.take(table, index, axis=0)
+    """table[index] for a C-contiguous 2-D table, gathering each row as one opaque item:
+    2x faster than fancy indexing over rows (3M corners of a 1M-triangle mesh: 25 ms
+    against 47 ms). np.take(axis=0) is faster still, but converts the whole index to intp
+    at once, which raised the 1M-triangle export's peak memory by 50 MB."""
+    table = np.ascontiguousarray(table)
+    rows = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
+    return rows[index].view(table.dtype).reshape(len(index), table.shape[1])
 
 
 def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
