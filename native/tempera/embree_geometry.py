@@ -29,13 +29,19 @@ _HEAD = sys.getsizeof(object()) if not hasattr(sys, "gettotalrefcount") else Non
 
 
 def _loaded_embree() -> ctypes.CDLL | None:
-    """The libembree4 this process already loaded for embreex (the same instance, so the
-    handles are valid in it), or None."""
+    """The libembree4 this process already loaded for embreex, from embreex's own wheel
+    (the same instance, so its handles are valid in it), or None."""
+    import embreex
+
+    # The wheel's bundled libraries sit beside the package (auditwheel's embreex.libs).
+    bundled = os.path.realpath(os.path.join(os.path.dirname(embreex.__file__), os.pardir,
+                                            "embreex.libs"))
     try:
         with open("/proc/self/maps") as maps:
             for line in maps:
                 path = line.split()[-1]
-                if "libembree4" in os.path.basename(path) and os.path.isfile(path):
+                if ("libembree4" in os.path.basename(path) and os.path.isfile(path)
+                        and os.path.dirname(os.path.realpath(path)) == bundled):
                     return _declare(ctypes.CDLL(path))
     except OSError:
         return None
