@@ -75,24 +75,26 @@ def read_mesh(mesh, colors: bool = False, tangents: bool = False) -> MeshArrays:
     if material_index is not None and material_index.domain == 'FACE':
         per_face = np.empty(len(mesh.polygons), np.int32)
         material_index.data.foreach_get('value', per_face)
-        slots = np.maximum(per_face[polygon], 0)
+        slots = np.maximum(np.take(per_face, polygon), 0)
+        used_slots = np.flatnonzero(np.bincount(slots)).astype(np.int32)
     else:
         slots = np.zeros(len(tris), np.int32)
+        used_slots = np.zeros(min(len(tris), 1), np.int32)
 
     uvs = None
     layer = _render_uv_layer(mesh)
     if layer is not None:
         corner_uvs = np.empty(len(mesh.loops) * 2, np.float32)
         layer.uv.foreach_get('vector', corner_uvs)
-        uvs = corner_uvs.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+        uvs = _rows(corner_uvs.reshape(-1, 2), corners).reshape(-1, 3, 2)
 
     return MeshArrays(
         positions=positions.reshape(-1, 3),
-        triangles=corner_vert[corners].reshape(-1, 3),
-        normals=corner_normals.reshape(-1, 3)[corners].reshape(-1, 3, 3),
+        triangles=np.take(corner_vert, corners).reshape(-1, 3),
+        normals=_rows(corner_normals.reshape(-1, 3), corners).reshape(-1, 3, 3),
         uvs=uvs,
         slots=slots,
-        used_slots=np.unique(slots),
+        used_slots=used_slots,
         texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
         colors=_corner_colors(mesh, corners, corner_vert) if colors else None,
         tangents=_corner_tangents(mesh, layer, corners) if tangents and layer is not None else None,
@@ -127,10 +129,20 @@ def _corner_colors(mesh, corners, corner_vert):
     layer.data.foreach_get('color', values)        # linear, for byte colours too
     values = values.reshape(-1, 4)
     if layer.domain == 'POINT':
-        values = values[corner_vert]
+        values = _rows(values, corner_vert)
     elif layer.domain != 'CORNER':
         return None
-    return values[corners].reshape(-1, 3, 4)
+    return _rows(values, corners).reshape(-1, 3, 4)
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """table[index] for a C-contiguous 2-D table, gathering each row as one opaque item:
+    2x faster than fancy indexing over rows (3M corners of a 1M-triangle mesh: 25 ms
+    against 47 ms). np.take(axis=0) is faster still, but converts the whole index to intp
+    at once, which raised the 1M-triangle export's peak memory by 50 MB."""
+    table = np.ascontiguousarray(table)
+    rows = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
+    return rows[index].view(table.dtype).reshape(len(index), table.shape[1])
 
 
 def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:

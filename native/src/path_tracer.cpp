@@ -1,12 +1,22 @@
 #include "path_tracer.h"
 
 #include <cmath>
+#include <limits>
 
 namespace tempera {
 
+namespace {
+// The float just below v (std::nextafter towards -inf, without its libm call).
+inline float next_below(float v) {
+    if (v > 0.f) return bits_float(float_bits(v) - 1u);
+    if (v == 0.f) return -std::numeric_limits<float>::denorm_min();
+    return bits_float(float_bits(v) + 1u);
+}
+}  // namespace
+
 PathTracer::PathTracer(const Scene& scene, uint64_t seed, int worker, int num_workers,
                        int64_t spp, int capacity)
-    : scene_(scene), seed_(seed), worker_(worker), num_workers_(num_workers),
+    : scene_(scene), seed_(seed), seed_mix_(mix64(seed)), worker_(worker), num_workers_(num_workers),
       film_(scene.camera.width, scene.camera.height, scene.filter_width, scene.splat_filter),
       cells_(int64_t(film_.grid_width()) * film_.grid_height()), rngs_(capacity),
       group_(capacity, 0),
@@ -25,11 +35,25 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
     if (total_samples_ >= 0 && s >= total_samples_) return false;
     ++in_chunk_;
     Rng& rng = rngs_[slot];
-    rng.seed(hash_key(seed_, uint64_t(s)), 0);
-    int64_t cell = s % cells_, pass = s / cells_;
+    rng.seed(key(uint64_t(s)), 0);
+    // s's cell, pass and grid position, kept up incrementally from the previous sample: four
+    // 64-bit divisions per path were a visible share of starting one (perf).
+    if (s != cursor_.s) {
+        cursor_ = {s, s % cells_, s / cells_, 0, 0};
+        cursor_.x = int(cursor_.cell % film_.grid_width());
+        cursor_.y = int(cursor_.cell / film_.grid_width());
+    }
+    int64_t cell = cursor_.cell, pass = cursor_.pass;
     group_[slot] = int8_t(pass % Film::kGroups);
     int m = film_.margin();
-    int x = int(cell % film_.grid_width()) - m, y = int(cell / film_.grid_width()) - m;
+    int x = cursor_.x - m, y = cursor_.y - m;
+    cursor_.s += 1;
+    cursor_.cell += 1;
+    if (++cursor_.x == film_.grid_width()) {
+        cursor_.x = 0;
+        cursor_.y += 1;
+    }
+    if (cursor_.cell == cells_) cursor_ = {cursor_.s, 0, pass + 1, 0, 0};
     // The dimension layout: the position in the cell, then the filter offset.
     float ux = rng.uniform(), uy = rng.uniform();
     float fx = rng.uniform(), fy = rng.uniform();
@@ -37,8 +61,8 @@ bool PathTracer::start_path(int slot, CameraSample& sample) {
         cell_position(cell, pass, ux, uy);
         // Kept below the cell's far edge, where float rounding of x + u could otherwise
         // land it in the next cell.
-        sample.film_x = std::min(float(x) + ux, std::nextafter(float(x + 1), float(x)));
-        sample.film_y = std::min(float(y) + uy, std::nextafter(float(y + 1), float(y)));
+        sample.film_x = std::min(float(x) + ux, next_below(float(x + 1)));
+        sample.film_y = std::min(float(y) + uy, next_below(float(y + 1)));
         int px = std::min(std::max(x, 0), scene_.camera.width - 1);
         int py = std::min(std::max(y, 0), scene_.camera.height - 1);
         sample.pixel = py * scene_.camera.width + px;
@@ -57,7 +81,7 @@ void PathTracer::cell_position(int64_t cell, int64_t pass, float& ux, float& uy)
     // so a pixel's sum of weights stays close to its expectation (docs/ALGORITHM.md,
     // "The film").
     constexpr double kPhi2 = 1.32471795724474602596;  // the plastic number
-    Rng shift(hash_key(seed_, uint64_t(cell), kCellShiftTag + uint64_t(pass % Film::kGroups)), 0);
+    Rng shift(key(uint64_t(cell), kCellShiftTag + uint64_t(pass % Film::kGroups)), 0);
     double k = double(pass / Film::kGroups);
     double sx = shift.uniform_double() + k / kPhi2;
     double sy = shift.uniform_double() + k / (kPhi2 * kPhi2);

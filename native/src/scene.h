@@ -2,6 +2,7 @@
 // integrators need (materials, lamps, emissive triangles, light selection).
 // It never copies the big geometry arrays: the Python wrapper keeps them alive.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -36,6 +37,20 @@ struct Lamp {
     bool soft() const { return (flags & kLampSoftFalloff) && radius > 0.f; }
     float area = 0;             // area lamps
     float sun_cos_max = 1;      // sun: cos of the half-angle
+};
+
+// What a hit needs of its triangle, in one cache line: the corners as exported (so the
+// reconstruction's arithmetic is exactly that on the shared vertex array), the unit
+// geometric normal, and the triangle's material and emitter. The exporter's arrays stay the
+// source; these are derived in Scene::build (64 bytes per triangle). Measured on the Cornell
+// box: the index and three vertex gathers, the cross product and its normalisation were
+// 6% of a worker's time, and the material and emitter lookups two more dependent loads.
+struct alignas(64) TriangleRecord {
+    Vec3 v0, v1, v2;
+    Vec3 ng;              // unit (v1 - v0) x (v2 - v0), or +z for a degenerate triangle
+    int32_t material;
+    int32_t emitter;      // index into Scene::emitter_triangles, or -1
+    int32_t flat;         // the three corner normals are equal: ns is the first, as given
 };
 
 struct Scene {
@@ -76,7 +91,6 @@ struct Scene {
     std::vector<float> emitter_area;
     std::vector<double> light_cdf;       // size lamps + emitters, last entry 1
     std::vector<float> light_pmf;
-    std::vector<int32_t> triangle_emitter;  // triangle -> emitter index, or -1 (only if any)
 
     int num_lights() const { return int(light_pmf.size()); }
     bool has_lamps() const { return !lamps.empty(); }
@@ -84,12 +98,18 @@ struct Scene {
     bool environment_is_light = false;
     float environment_pmf() const { return environment_is_light ? light_pmf.back() : 0.f; }
 
+    std::vector<TriangleRecord> triangle_records;  // per triangle, built by build()
+
     Vec3 vertex(int tri, int corner) const {
-        return load3(positions + 3 * size_t(triangles[3 * size_t(tri) + corner]));
+        const TriangleRecord& r = triangle_records[size_t(tri)];
+        return corner == 0 ? r.v0 : (corner == 1 ? r.v1 : r.v2);
     }
     // Builds the lobe/material/lamp tables and the light distribution; throws on bad input.
     void build(std::vector<MaterialDesc> material_descs, const float* light_records,
                int num_lamps, const float* light_powers);
+
+  private:
+    void build_triangle_records();
 };
 
 // A ray's hit, reconstructed from the triangle embree reported.
@@ -101,25 +121,48 @@ struct SurfaceHit {
     float b1, b2;     // barycentrics of vertices 1 and 2
     int triangle;
 };
-SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d);
 // The surface of triangle tri at barycentrics (b1, b2), t along the ray that found it.
 inline SurfaceHit surface_at(const Scene& scene, int tri, float b1, float b2, float t) {
-    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    const TriangleRecord& r = scene.triangle_records[size_t(tri)];
     float b0 = 1.f - b1 - b2;
     SurfaceHit h;
     h.triangle = tri;
     h.t = t;
     h.b1 = b1;
     h.b2 = b2;
-    h.p = v0 * b0 + v1 * b1 + v2 * b2;
-    Vec3 ng = cross(v1 - v0, v2 - v0);
-    float len = length(ng);
-    h.ng = len > 0.f ? ng / len : Vec3(0.f, 0.f, 1.f);
+    h.p = r.v0 * b0 + r.v1 * b1 + r.v2 * b2;
+    h.ng = r.ng;
     const float* n = scene.normals + 9 * size_t(tri);
+    if (r.flat) {
+        h.ns = load3(n);
+        return h;
+    }
     Vec3 ns = load3(n) * b0 + load3(n + 3) * b1 + load3(n + 6) * b2;
     float ns_len = length(ns);
     h.ns = ns_len > 0.f ? ns / ns_len : h.ng;
     return h;
+}
+
+// Inline: the wavefront calls it once per ray, and returning the record through memory
+// from a call cost more than the arithmetic (perf).
+inline SurfaceHit reconstruct_hit(const Scene& scene, int tri, const Vec3& o, const Vec3& d) {
+    // Möller–Trumbore on the triangle embree chose: we only need t and the barycentrics.
+    // They are clamped, not rejected, because the hit is known to exist; the position is
+    // then rebuilt from barycentrics, which keeps it on the triangle's plane to within a few
+    // ULPs of its coordinates (what the ray-origin offset assumes).
+    const TriangleRecord& r = scene.triangle_records[size_t(tri)];
+    Vec3 e1 = r.v1 - r.v0, e2 = r.v2 - r.v0;
+    Vec3 pv = cross(d, e2);
+    float det = dot(e1, pv);
+    float inv = det != 0.f ? 1.f / det : 0.f;
+    Vec3 tv = o - r.v0;
+    float b1 = dot(tv, pv) * inv;
+    Vec3 qv = cross(tv, e1);
+    float b2 = dot(d, qv) * inv;
+    float t = dot(e2, qv) * inv;
+    b1 = std::min(std::max(b1, 0.f), 1.f);
+    b2 = std::min(std::max(b2, 0.f), 1.f - b1);
+    return surface_at(scene, tri, b1, b2, std::max(t, 0.f));
 }
 
 

@@ -124,7 +124,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         finished_.push_back(slot);
         return;
     }
-    const Material& mat = scene_.materials[scene_.material_ids[tri]];
+    const Material& mat = scene_.materials[scene_.triangle_records[size_t(tri)].material];
     if (mat.emits()) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
@@ -152,10 +152,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     Bsdf bsdf(lobes, num_lobes, ns, hit.ng, -d, mat.tangent >= 0 ? &tangent : nullptr,
               mat.per_hit ? &hit.ns : nullptr);
     int b = ps.depth;
-    float u_sel = dim(slot, b, kDimLightSelect), u_l1 = dim(slot, b, kDimLightU),
-          u_l2 = dim(slot, b, kDimLightV);
+    float u[kDimsPerHit];
+    source_.samples(slot, kDimsCamera + b * kDimsPerBounce, kDimsPerHit, u);
     LightSample ls;
-    if (bsdf.has_smooth_lobe() && sample_light(scene_, hit.p, u_sel, u_l1, u_l2, ls)) {
+    if (bsdf.has_smooth_lobe() &&
+        sample_light(scene_, hit.p, u[kDimLightSelect], u[kDimLightU], u[kDimLightV], ls)) {
         float bsdf_pdf;
         // The world lights only the lobes whose ray type sees it (Cycles' light exclusion).
         Vec3 f = bsdf.eval(ls.wi, bsdf_pdf,
@@ -184,7 +185,7 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         }
     }
     BsdfSample bs;
-    if (!bsdf.sample(dim(slot, b, kDimLobe), dim(slot, b, kDimBsdfU), dim(slot, b, kDimBsdfV), bs)) {
+    if (!bsdf.sample(u[kDimLobe], u[kDimBsdfU], u[kDimBsdfV], bs)) {
         finished_.push_back(slot);
         return;
     }
@@ -215,8 +216,16 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
     stats_.rays += uint64_t(count);
     num_rays_ = 0;
     num_shadow_ = 0;
-    constexpr int kLookahead = 8;  // rays ahead whose sampler state is fetched early
+    // Rays ahead whose state is fetched early: the sampler's, the path's and the hit
+    // triangle's lie at scattered addresses. Measured (perf, Cornell box): without the
+    // path's prefetch, its first load was a quarter of shade()'s own time.
+    constexpr int kLookahead = 8, kPathLookahead = 16;
     for (int i = 0; i < count; ++i) {
+        if (i + kPathLookahead < count) {
+            __builtin_prefetch(&paths_[ray_slot_[i + kPathLookahead]]);
+            int tri = prim[i + kPathLookahead];
+            if (tri >= 0) __builtin_prefetch(&scene_.triangle_records[size_t(tri)]);
+        }
         if (i + kLookahead < count) {
             int ahead = ray_slot_[i + kLookahead];
             source_.prefetch(ahead, kDimsCamera + paths_[ahead].depth * kDimsPerBounce);
@@ -261,7 +270,18 @@ int Wavefront::occlusion_done(const int32_t* occluded, int m) {
     for (int j = 0; j < count; ++j)
         if (occluded[j] != 0) paths_[shadow_slot_[j]].radiance += shadow_value_[j];  // -1: clear
     num_shadow_ = 0;
-    for (int slot : finished_) {
+    // Finished paths are scattered over the slots, and their samples over the film: fetch
+    // both ahead (perf: the first loads of each were a quarter of the film's time).
+    constexpr int kPathAhead = 8, kFilmAhead = 4;
+    int finished = int(finished_.size());
+    for (int i = 0; i < std::min(kPathAhead, finished); ++i) __builtin_prefetch(&paths_[finished_[i]]);
+    for (int i = 0; i < std::min(kFilmAhead, finished); ++i)
+        source_.prefetch_finish(finished_[i], paths_[finished_[i]].camera);
+    for (int i = 0; i < finished; ++i) {
+        if (i + kPathAhead < finished) __builtin_prefetch(&paths_[finished_[i + kPathAhead]]);
+        if (i + kFilmAhead < finished)
+            source_.prefetch_finish(finished_[i + kFilmAhead], paths_[finished_[i + kFilmAhead]].camera);
+        int slot = finished_[i];
         stats_.paths += 1;
         source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance);
     }

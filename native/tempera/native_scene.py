@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 
 from . import _core, motion_slices
+from .embree_geometry import attach_triangles
 from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 from .shading import Program
@@ -175,15 +176,24 @@ class NativeScene:
         return int(self.data.camera.height)
 
 
-def embree_scene(data: SceneData):
-    """embree's scene of data's triangles, its BVH built."""
-    import embreex.mesh_construction as mesh_construction
-    import embreex.rtcore_scene as rtcore_scene
+class EmbreeMesh:
+    """embree's scene of a SceneData's triangles, its BVH built, with what must outlive it:
+    embree reads its own copy of the arrays in place (embree_geometry.py says why not
+    embreex's TriangleMesh)."""
 
-    scene = rtcore_scene.EmbreeScene()
-    if data.num_triangles:
-        mesh_construction.TriangleMesh(scene, data.positions, data.triangles)
-    # embree builds its BVH on the first query; do it now, before workers share it.
-    probe = np.zeros((1, 3), np.float32)
-    scene.run(probe, np.array([[0, 0, 1]], np.float32))
-    return scene
+    def __init__(self, data: SceneData):
+        import embreex.rtcore_scene as rtcore_scene
+
+        if data.num_triangles:
+            self.scene, self._buffers = attach_triangles(data.positions, data.triangles)
+        else:
+            self.scene, self._buffers = rtcore_scene.EmbreeScene(), None
+        self.run = self.scene.run   # the bound method: no wrapper call per batch
+        # embree builds its BVH on the first query; do it now, before workers share it.
+        probe = np.zeros((1, 3), np.float32)
+        self.run(probe, np.array([[0, 0, 1]], np.float32))
+
+
+def embree_scene(data: SceneData) -> EmbreeMesh:
+    """embree's scene of data's triangles, its BVH built (anything with embreex's run())."""
+    return EmbreeMesh(data)
