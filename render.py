@@ -146,10 +146,41 @@ def parse_args(argv, scene_from_blender: bool):
     mlt.add_argument("--write-levels", metavar="PATH",
                      help="remlt: also write each level's own estimate, PATH with _level<k> "
                           "before the extension (.exr, or .png through the display transform)")
+    add_cluster_options(p, limits)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     check_option_values(args)
     return args
+
+
+def add_cluster_options(p, limits):
+    """Rendering on a Dask cluster (tempera.cluster, docs/CLUSTER.md), and animations."""
+    cluster = p.add_argument_group("Cluster and animation (docs/CLUSTER.md)")
+    where = cluster.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=integer(1, limits.MAX_THREADS), metavar="N",
+                       help="render on a new local Dask cluster of N worker processes (with "
+                            "--threads T, T threads each; otherwise the cores shared out)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="render on the Dask cluster whose scheduler is at ADDRESS "
+                            "(tcp://host:8786), on every worker it has")
+    cluster.add_argument("--frames", type=frame_range, metavar="A..B",
+                         help="render frames A to B, each output path named as Blender names "
+                              "frames (a run of # becomes the frame number, else 4 digits are "
+                              "appended); with --workers or --scheduler the frames are spread "
+                              "over the cluster")
+
+
+def frame_range(text):
+    first, sep, last = text.partition("..")
+    try:
+        a, b = int(first), int(last if sep else first)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a frame range A..B: '{text}'") from None
+    if b < a:
+        raise argparse.ArgumentTypeError(f"the range {text} is empty (B before A)")
+    if max(abs(a), abs(b)) > 1048574:  # Blender's MAXFRAME
+        raise argparse.ArgumentTypeError(f"{text} is beyond Blender's frames")
+    return range(a, b + 1)
 
 
 def check_option_values(args):
@@ -177,6 +208,9 @@ def check_option_values(args):
             raise Usage(f"--output {path}: the extension must be .exr or .png")
     if args.write_levels and os.path.splitext(args.write_levels)[1].lower() not in ("", ".exr", ".png"):
         raise Usage(f"--write-levels {args.write_levels}: the extension must be .exr or .png")
+    if args.write_levels and (args.workers or args.scheduler or args.frames):
+        raise Usage("--write-levels renders one frame in one process: leave out "
+                    "--workers, --scheduler and --frames")
 
 
 def check_outputs(args):
@@ -282,8 +316,6 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     import bpy
     from addon.export.render_depsgraph import export_for_render
     from addon.settings import render_settings
-    from tempera.color_management import write_display_png
-    from tempera.image_io import write_exr
     from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
@@ -302,17 +334,21 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
         settings.validate()  # the options with the scene's own settings
     except SceneError as e:
         fail(f"{blend_name}: {e}", EXIT_USAGE)
+    client = cluster_client(args, blend_name) if args.workers or args.scheduler else None
+    if args.frames:
+        return render_frames(args, scene, blend_name, client, interrupts)
     t0 = time.perf_counter()
     data = None
     try:
         data = export_for_render(scene)
         export_seconds = time.perf_counter() - t0
-        renderer = Renderer(data, settings)
+        renderer = Renderer(data, settings) if client is None else cluster_render(data, settings, client)
     except SceneError as e:
         print_warnings(data)
         fail(f"{blend_name}: {e}")
     print_warnings(data)  # the exporter's, the scene check's and the lamps'
-    if not renderer.scene.has_light:
+    has_light = renderer.scene.has_light if client is None else renderer.has_light
+    if not has_light:
         warn(f"{blend_name} has no lights and a black world: the image is black")
     interrupts.check("before rendering")
 
@@ -334,12 +370,10 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     except Exception as e:  # noqa: BLE001
         failure = e
         renderer.cancel()
-        while True:  # every worker stopped before the films are read
-            try:
-                if renderer.wait():
-                    break
-            except Exception:  # noqa: BLE001 - the first error is the one reported
-                pass
+        try:  # wait() joins every worker before it raises: the films are read after that
+            renderer.wait()
+        except Exception:  # noqa: BLE001 - the first error is the one reported
+            pass
     finally:
         bar.close()
     if interrupts.pending:
@@ -355,20 +389,17 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     metadata["Software"] = "Tempera"
     if stats.get("message"):
         warn(stats["message"])
+    if stats.get("cluster_message"):
+        warn(stats["cluster_message"])
     pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]
     view = display_view_or_fail(scene, blend_name) if pngs else None
-    written = []
-    try:
-        for path in args.output or []:
-            if path.lower().endswith(".exr"):
-                write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
-            else:
-                write_display_png(path, snap.image, view)
-            written.append(path)
-        if args.write_levels:
+    written = write_outputs(args.output or [], snap, metadata, view)
+    if args.write_levels:
+        try:
             written += write_level_images(args.write_levels, renderer, metadata, view)
-    except OSError as e:
-        fail(str(e))
+        except OSError as e:
+            fail(str(e))
+    close_client(client)
     print(summary(blend_name, stats, export_seconds, snap))
     if stats.get("acceptance"):
         print(metropolis_summary(stats))
@@ -377,6 +408,131 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     if failure is not None:
         raise failure
     return EXIT_INTERRUPTED if interrupts.pending else EXIT_OK
+
+
+def write_outputs(paths, snap, metadata, view) -> list:
+    from tempera.color_management import write_display_png
+    from tempera.image_io import write_exr
+
+    written = []
+    try:
+        for path in paths:
+            if path.lower().endswith(".exr"):
+                write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
+            else:
+                write_display_png(path, snap.image, view)
+            written.append(path)
+    except OSError as e:
+        fail(str(e))
+    return written
+
+
+def cluster_client(args, blend_name):
+    """A Dask client: to --scheduler, or to a new LocalCluster of --workers processes."""
+    from tempera.cluster import ClusterError, connect
+
+    try:
+        return connect(args.scheduler, args.workers, threads_per_worker=args.threads or None)
+    except ClusterError as e:
+        fail(f"{blend_name}: {e}")
+
+
+def close_client(client):
+    if client is None:
+        return
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:  # the LocalCluster render.py started
+        cluster.close()
+
+
+def cluster_render(data, settings, client):
+    from tempera.cluster import ClusterRender
+
+    renderer = ClusterRender(data, settings, client)
+    renderer.start()  # the scene travels, each share is built: its errors come here
+    return renderer
+
+
+def frame_path(scene, path: str, frame: int) -> str:
+    """An output path for one frame as Blender names it: Blender's own frame_path on the
+    path less its extension (a run of # becomes the zero-padded frame, else 4 digits are
+    appended), the extension put back."""
+    stem, ext = os.path.splitext(path)
+    r = scene.render
+    kept = r.filepath, r.use_file_extension
+    try:
+        r.filepath, r.use_file_extension = stem, False
+        named = r.frame_path(frame=frame)
+    finally:
+        r.filepath, r.use_file_extension = kept
+    return (named if os.path.isabs(stem) else os.path.relpath(named)) + ext
+
+
+def render_frames(args, scene, blend_name, client, interrupts) -> int:
+    """--frames: each frame exported in turn (its own seed, as the engine's animation
+    seed), rendered here or, with a cluster, one frame per task over the cluster, and
+    written as it finishes."""
+    from addon.export.render_depsgraph import export_for_render
+    from addon.settings import render_settings
+    from tempera.renderer import Renderer
+    from tempera.scene_data import SceneError
+
+    view = (display_view_or_fail(scene, blend_name)
+            if any(p.lower().endswith(".png") for p in args.output or []) else None)
+    failed = []
+
+    def exported():
+        for frame in args.frames:
+            if interrupts.pending:
+                fail(f"interrupted before frame {frame}; the frames before it are written",
+                     EXIT_INTERRUPTED)
+            scene.frame_set(frame)
+            settings = render_settings(scene.tempera, frame=frame, **overrides(args))
+            try:
+                settings.validate()
+                data = export_for_render(scene)
+            except SceneError as e:
+                failed.append(frame)
+                warn(f"{blend_name}: frame {frame}: {e}")
+                continue
+            print_warnings(data)
+            yield frame, data, settings
+
+    def write(frame, result):
+        snap = result.snapshot()
+        stats = result.stats()
+        metadata = {"tempera:" + k: v for k, v in stats.items() if not isinstance(v, dict)}
+        metadata.update({"tempera:scene": blend_name, "tempera:frame": frame, "Software": "Tempera"})
+        paths = [frame_path(scene, p, frame) for p in args.output or []]
+        written = write_outputs(paths, snap, metadata, view)
+        print(f"{blend_name}: frame {frame}: {stats['algorithm']} {stats['spp']:.1f} spp in "
+              f"{stats['elapsed']:.2f} s" + "".join(f", wrote {p}" for p in written))
+
+    if client is not None:
+        from tempera.cluster import render_frames as spread
+
+        for frame, message in spread(client, exported(), write):
+            failed.append(frame)
+            warn(f"{blend_name}: frame {frame} failed: {message}")
+        close_client(client)
+    else:
+        for frame, data, settings in exported():
+            try:
+                renderer = Renderer(data, settings)
+            except SceneError as e:
+                failed.append(frame)
+                warn(f"{blend_name}: frame {frame}: {e}")
+                continue
+            renderer.start()
+            while not renderer.wait(0.05):
+                if interrupts.pending:
+                    renderer.cancel()
+            write(frame, renderer)
+    if failed:
+        fail(f"{blend_name}: {len(failed)} of {len(args.frames)} frames failed: "
+             f"{', '.join(map(str, sorted(failed)))}")
+    return EXIT_OK
 
 
 def print_warnings(data):

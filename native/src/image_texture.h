@@ -35,6 +35,8 @@ public:
     int width() const { return levels_[0].width; }
     int height() const { return levels_[0].height; }
     int num_levels() const { return int(levels_.size()); }
+    // The image as given (level 0): what a copy of the texture is rebuilt from.
+    const std::vector<float>& texels() const { return levels_[0].texels; }
     bool associated_alpha() const { return associated_alpha_; }
     bool srgb_encoded() const { return srgb_encoded_; }
     size_t memory_bytes() const;

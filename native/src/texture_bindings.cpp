@@ -1,10 +1,12 @@
 #include "texture_bindings.h"
 
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/tuple.h>
 
 #include <algorithm>
 #include <new>
 #include <stdexcept>
+#include <tuple>
 
 #include "image_texture.h"
 #include "procedural/checker_texture.h"
@@ -75,6 +77,25 @@ void bind_image_texture(nb::module_& m) {
              nb::arg("mipmaps") = true,
              "texels: (H, W, 4) float32, row 0 the bottom row, stored as given: colour "
              "premultiplied if associated_alpha, sRGB-encoded if srgb_encoded, else scene linear.")
+        // Pickling (a cluster's workers receive the scene as arrays): the image as given and
+        // its flags; the mip levels are rebuilt from it, exactly as the first time.
+        .def("__getstate__",
+             [](const ImageTexture& t) {
+                 float* p = new float[t.texels().size()];
+                 std::copy(t.texels().begin(), t.texels().end(), p);
+                 nb::capsule owner(p, [](void* q) noexcept { delete[] static_cast<float*>(q); });
+                 size_t shape[3] = {size_t(t.height()), size_t(t.width()), 4};
+                 return nb::make_tuple(nb::ndarray<nb::numpy, float>(p, 3, shape, owner),
+                                       t.associated_alpha(), t.srgb_encoded(), t.num_levels() > 1);
+             })
+        .def("__setstate__",
+             [](ImageTexture* self, const std::tuple<In<float>, bool, bool, bool>& state) {
+                 const In<float>& texels = std::get<0>(state);
+                 if (texels.ndim() != 3 || texels.shape(2) != 4)
+                     throw std::invalid_argument("an image texture takes an (H, W, 4) float32 array");
+                 new (self) ImageTexture(texels.data(), int(texels.shape(1)), int(texels.shape(0)),
+                                         std::get<1>(state), std::get<2>(state), std::get<3>(state));
+             })
         .def_prop_ro("width", &ImageTexture::width)
         .def_prop_ro("height", &ImageTexture::height)
         .def_prop_ro("num_levels", &ImageTexture::num_levels)

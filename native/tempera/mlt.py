@@ -144,12 +144,15 @@ def budget(settings, pixels: int, num_workers: int) -> tuple[int, int]:
     return n_boot, proposals
 
 
-def make_workers(core_scene, settings, num_workers: int, pixels: int) -> list:
+def make_workers(core_scene, settings, num_workers: int, pixels: int, first: int = 0,
+                 total: int | None = None) -> list:
+    """Workers first .. first + num_workers - 1 of a render of total (default: all)."""
+    total = num_workers if total is None else total
     eps = ladder(settings)
-    n_boot, proposals = budget(settings, pixels, num_workers)
+    n_boot, proposals = budget(settings, pixels, total)
     try:
-        return [_make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot)
-                for w in range(num_workers)]
+        return [_make_worker(core_scene, settings, w, total, proposals, eps, n_boot)
+                for w in range(first, first + num_workers)]
     except ValueError as e:  # e.g. chains x max bounces beyond the memory bound
         raise SceneError(str(e)) from None
 

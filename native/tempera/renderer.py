@@ -172,9 +172,15 @@ class Snapshot:
 
 
 class Renderer:
-    """Render one SceneData. Use run() to block, or start()/snapshot()/wait()/cancel()."""
+    """Render one SceneData. Use run() to block, or start()/snapshot()/wait()/cancel().
 
-    def __init__(self, data: SceneData, settings: RenderSettings):
+    first_worker, total_workers: this render's workers are numbers first_worker ..
+    first_worker + threads - 1 of total_workers, each with its own seed stream and share of
+    a sample budget, so that renders of disjoint ranges merge into the render of all of
+    them in one process (tempera.cluster). By default: all of them, 0 .. threads - 1."""
+
+    def __init__(self, data: SceneData, settings: RenderSettings, first_worker: int = 0,
+                 total_workers: int | None = None):
         settings.validate()
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
@@ -183,14 +189,19 @@ class Renderer:
         check_memory(settings, pixels, int(data.max_bounces))
         self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
         n = settings.num_threads
+        total = n if total_workers is None else total_workers
+        if not 0 <= first_worker <= total - n:
+            raise SceneError(f"workers {first_worker} .. {first_worker + n - 1} are not "
+                             f"among the render's {total}")
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
             self.workers = mlt.make_workers(self.scene.core, settings, n,
-                                            self.scene.width * self.scene.height)
+                                            self.scene.width * self.scene.height,
+                                            first=first_worker, total=total)
         else:
             self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
-                                             num_workers=n, spp=spp, capacity=settings.batch)
-                            for w in range(n)]
+                                             num_workers=total, spp=spp, capacity=settings.batch)
+                            for w in range(first_worker, first_worker + n)]
         # A worker's native state changes only inside its calls, each made holding its lock;
         # a read takes the same lock, so it sees the state between two calls (_frozen).
         self._locks = [threading.Lock() for _ in self.workers]
@@ -306,22 +317,12 @@ class Renderer:
         return out
 
     def snapshot(self) -> Snapshot:
-        h, w = self.scene.height, self.scene.width
         if self.is_mlt:
             return self._mlt_snapshot()
         # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
         sums, sum_sq, samples = self._film_sums(squares=True)
-        with np.errstate(over="ignore", invalid="ignore"):  # the guards below clean up
-            mean = film_mean(*sums)
-            var = film_variance(*sums, sum_sq=sum_sq)
-        image = np.empty((h, w, 4), np.float32)
-        with np.errstate(over="ignore"):
-            image[..., :3] = mean
-        image[..., 3] = 1.0
-        # The guards upstream reject non-finite paths; this keeps the promise absolute.
-        np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-        correlation = pixel_correlation(self.scene.data.filter_width, self.workers[0].film_splats)
-        return Snapshot(image, finite_float32(var), samples, correlation)
+        return pt_snapshot(sums, sum_sq, samples, self.scene.data.filter_width,
+                           self.workers[0].film_splats)
 
     def _film_sums(self, squares: bool = False):
         """The path tracers' film sums pooled over workers, each worker's read under its
@@ -410,39 +411,62 @@ class Renderer:
         return float(min(1.0, max(fractions)))
 
     def stats(self) -> dict:
-        totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
-        frozen = self._frozen()
-        for f in frozen:
-            for k, v in f.stats().items():
-                if k in totals:
-                    totals[k] += int(v)
-        elapsed = max(self.elapsed, 1e-9)
-        traced = totals["rays"] + totals["shadow_rays"]
         pixels = self.scene.width * self.scene.height
         if not self.is_mlt:  # samples per cell of the sample grid (the margin's too)
             pixels = self.workers[0].film_count[0].size
-        extra = mlt.stats(frozen, elapsed, self.settings.s2) if self.is_mlt else {}
-        return {
-            **extra,
-            "algorithm": self.settings.algorithm,
-            "elapsed": self.elapsed,
-            "threads": len(self.workers),
-            "samples": totals["paths"],
-            "spp": totals["paths"] / pixels,
-            "rays": traced,
-            "camera_and_bounce_rays": totals["rays"],
-            "shadow_rays": totals["shadow_rays"],
-            "rejected_paths": totals["rejected"],
-            "samples_per_second": totals["paths"] / elapsed,
-            "rays_per_second": traced / elapsed,
-            "cancelled": self._cancelled,
-        }
+        return render_stats(self._frozen(), self.settings, self.elapsed, pixels, self._cancelled)
 
     def settings_dict(self) -> dict:
         d = asdict(self.settings)
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
+
+
+def pt_snapshot(sums, sum_sq, samples: int, filter_width: float, splats: bool) -> Snapshot:
+    """The path tracer's Snapshot from its film sums (s, w, d), pooled over workers, and
+    the one-pixel filter's sums of squares (None when the film splats)."""
+    h, w = sums[0].shape[1:3]
+    with np.errstate(over="ignore", invalid="ignore"):  # the guards below clean up
+        mean = film_mean(*sums)
+        var = film_variance(*sums, sum_sq=sum_sq)
+    image = np.empty((h, w, 4), np.float32)
+    with np.errstate(over="ignore"):
+        image[..., :3] = mean
+    image[..., 3] = 1.0
+    # The guards upstream reject non-finite paths; this keeps the promise absolute.
+    np.nan_to_num(image, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+    return Snapshot(image, finite_float32(var), samples, pixel_correlation(filter_width, splats))
+
+
+def render_stats(frozen, settings: RenderSettings, elapsed: float, pixels: int,
+                 cancelled: bool) -> dict:
+    """A render's statistics from its workers' (anything with stats(): FrozenWorker, or a
+    merged cluster render's records); pixels: the cells that spp is counted over."""
+    totals = {"rays": 0, "shadow_rays": 0, "paths": 0, "rejected": 0}
+    for f in frozen:
+        for k, v in f.stats().items():
+            if k in totals:
+                totals[k] += int(v)
+    seconds = max(elapsed, 1e-9)
+    traced = totals["rays"] + totals["shadow_rays"]
+    is_mlt = settings.algorithm in mlt.MLT_ALGORITHMS
+    extra = mlt.stats(frozen, seconds, settings.s2) if is_mlt else {}
+    return {
+        **extra,
+        "algorithm": settings.algorithm,
+        "elapsed": elapsed,
+        "threads": len(frozen),
+        "samples": totals["paths"],
+        "spp": totals["paths"] / pixels,
+        "rays": traced,
+        "camera_and_bounce_rays": totals["rays"],
+        "shadow_rays": totals["shadow_rays"],
+        "rejected_paths": totals["rejected"],
+        "samples_per_second": totals["paths"] / seconds,
+        "rays_per_second": traced / seconds,
+        "cancelled": cancelled,
+    }
 
 
 class FrozenWorker:
