@@ -123,11 +123,9 @@ class ClusterRender:
                 self._release()
                 raise ClusterError(f"worker {share.address} cannot render the scene: "
                                    f"{type(e).__name__}: {e}") from None
-        first_share = self.shares[0].actor
-        for w in first_share.warnings:
-            if w not in self.data.warnings:
-                self.data.warnings.append(w)
-        self.has_light = bool(first_share.has_light)
+        warnings, has_light = self.shares[0].actor.info().result()
+        self.data.warnings += [w for w in warnings if w not in self.data.warnings]
+        self.has_light = bool(has_light)
         self.timings["transfer"] = time.perf_counter() - t0
         self._start = time.perf_counter()
         for f in [s.actor.start() for s in self.shares]:

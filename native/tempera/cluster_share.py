@@ -35,9 +35,14 @@ class Share:
                  total_workers: int):
         self.renderer = Renderer(data, settings, first_worker=first_worker,
                                  total_workers=total_workers)
-        self.warnings = list(data.warnings)  # the core's lamp checks add to the exporter's
+        self.warnings = list(data.warnings)
         self.has_light = self.renderer.scene.has_light
         self.error: str | None = None
+
+    def info(self) -> tuple[list, bool]:
+        """The scene's warnings (the core's lamp checks add to the exporter's), and whether
+        anything emits."""
+        return self.warnings, self.has_light
 
     def start(self) -> None:
         self.renderer.start()

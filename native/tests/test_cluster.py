@@ -181,15 +181,17 @@ def test_a_share_runs_where_bpy_cannot_be_imported(box, tmp_path):
     scene = tmp_path / "scene.pkl"
     scene.write_bytes(pickle.dumps((box, settings("remlt", spp=4, threads=1))))
     code = textwrap.dedent(f"""
-        import pickle, sys
+        import pickle, sys, time
         sys.modules["bpy"] = None  # import bpy raises ImportError
         import numpy as np
         from tempera.cluster_share import Share
         data, settings = pickle.loads(open({str(scene)!r}, "rb").read())
         share = Share(data, settings, 1, 2)
         share.start()
-        share.close()
+        while not share.poll().done:
+            time.sleep(0.05)
         snap = share.state().snapshot()
+        share.close()
         assert np.isfinite(snap.image).all() and snap.image[..., :3].mean() > 0
         assert "addon" not in sys.modules and sys.modules["bpy"] is None
         print("ok", snap.samples)
@@ -201,8 +203,8 @@ def test_a_share_runs_where_bpy_cannot_be_imported(box, tmp_path):
 
 
 def test_a_failing_worker_thread_stops_the_share_with_its_reason(client, box):
-    """A share whose worker thread fails (here: a scene the core refuses on one worker) makes
-    the render stop everywhere with that reason, and the other share's sums are kept."""
+    """A share whose worker thread fails makes the render stop everywhere with that reason
+    (issue 9 on a cluster), and the image keeps every share's sums."""
     s = settings("pt", spp=None, time=30.0)
     render = ClusterRender(box, s, client)
     render.start()
@@ -220,16 +222,11 @@ def test_a_failing_worker_thread_stops_the_share_with_its_reason(client, box):
 
 
 def _break_worker_thread(dask_worker=None):
-    """On a worker: the next embree call of its share raises, inside a render thread."""
+    """On a worker: what Renderer._work does when a render thread raises (the error kept
+    for wait(), every thread told to stop). render.py's test fails a real thread."""
     share = next(iter(dask_worker.state.actors.values()))
-    embree = share.renderer.scene.embree
-
-    class Failing:
-        def run(self, *args, **kwargs):
-            raise RuntimeError("injected failure")
-
-    share.renderer.scene.embree = Failing()
-    share.renderer.scene._kept = embree
+    share.renderer._errors.append(RuntimeError("injected failure"))
+    share.renderer.cancel()
 
 
 def test_a_killed_worker_loses_only_its_share(client, box):
