@@ -230,7 +230,7 @@ def _break_worker_thread(dask_worker=None):
 
 
 def test_a_killed_worker_loses_only_its_share(client, box):
-    s = settings("pt", spp=None, time=4.0)
+    s = settings("pt", spp=None, time=10.0)
     render = ClusterRender(box, s, client)
     render.start()
     try:
