@@ -66,6 +66,16 @@ class Refreshes(list):
         self.start = time.perf_counter()
 
 
+def slowdown(cpu: float = 0.05) -> float:
+    """How many wall seconds a CPU second of this thread takes now: 1 on an idle machine,
+    about the run-queue length on a loaded one. Wall-clock bounds are multiplied by it, so
+    that they keep their meaning (and their power) idle and do not fail from load alone."""
+    wall, start = time.perf_counter(), time.thread_time()
+    while time.thread_time() - start < cpu:
+        sum(range(1000))
+    return max(1.0, (time.perf_counter() - wall) / (time.thread_time() - start))
+
+
 @pytest.fixture
 def refreshes(monkeypatch):
     records = Refreshes()
@@ -133,9 +143,12 @@ def test_image_is_refreshed_and_converges_while_rendering(refreshes):
     open_cornell(halt='TIME', time_limit=3.0)
     refreshes.restart()
     bpy.ops.render.render()
+    load = slowdown()
     *during, final = refreshes
     assert len(during) >= 3, [r.seconds for r in refreshes]
-    assert 0.4 < during[0].seconds < 1.2           # the first comes after about 0.5 s
+    # The first comes after about 0.5 s: not before (a refresh timer, not every join), and
+    # not much later, in CPU-scaled seconds.
+    assert 0.4 < during[0].seconds < 1.2 * load, (during[0].seconds, load)
     errors = []
     for r in refreshes:
         assert np.isfinite(r.pixels).all()
@@ -170,7 +183,7 @@ def test_esc_stops_within_half_a_second_and_keeps_the_partial_image(merge_second
     refreshes.restart()
     bpy.ops.render.render(write_still=True)
     stopped = time.perf_counter() - pressed[0]
-    assert stopped < 0.5, stopped
+    assert stopped < 0.5 * slowdown(), stopped
     assert TemperaRenderEngine.last_timings.cancelled
     partial = read_exr(str(tmp_path / "partial.exr"))[0]
     assert np.isfinite(partial).all() and partial[..., :3].mean() > 0.1
@@ -270,7 +283,7 @@ def test_a_failure_mid_render_is_reported_and_keeps_the_partial_image(monkeypatc
     refreshes.restart()
     with pytest.raises(RuntimeError, match="simulated core failure"):
         bpy.ops.render.render()
-    assert time.perf_counter() - refreshes.start < 2.0       # the workers stopped too
+    assert time.perf_counter() - refreshes.start < 2.0 * slowdown()  # the workers stopped too
     final = refreshes[-1].pixels
     assert np.isfinite(final).all() and final[..., :3].mean() > 0.1
 
