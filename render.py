@@ -450,7 +450,7 @@ def cluster_render(data, settings, client):
     from tempera.cluster import ClusterRender
 
     renderer = ClusterRender(data, settings, client)
-    renderer.start()  # the scene travels, each share is built: its errors come here
+    renderer.prepare()  # the scene travels, each share is built: its errors come here
     return renderer
 
 

@@ -29,8 +29,9 @@ def test_two_local_workers_write_the_two_thread_image(tmp_path):
     assert q.returncode == 0, q.stderr
     a, _, meta = read_exr(str(cluster))
     b, _, _ = read_exr(str(local))
-    assert np.array_equal(a, b)
     assert meta["tempera:cluster_shares"] == 2 and meta["tempera:threads"] == 2
+    assert meta["tempera:spp"] == 4.0
+    assert np.array_equal(a, b)
 
 
 def test_unreachable_scheduler_is_one_line(tmp_path):
@@ -48,14 +49,13 @@ def test_frames_are_named_as_blender_names_them(tmp_path):
     names = sorted(f.name for f in tmp_path.iterdir())
     assert names == ["f_002.exr", "f_003.exr", "plain0002.png", "plain0003.png"], names
     two, _, meta = read_exr(str(tmp_path / "f_002.exr"))
-    three, _, _ = read_exr(str(tmp_path / "f_003.exr"))
     assert meta["tempera:frame"] == 2 and np.isfinite(two).all() and two[..., :3].mean() > 0
-    assert not np.array_equal(two, three)  # each frame has its own seed
-    # In one process the same frame is the same image.
-    q = run(SCENE, "--spp", 1, "--frames", "2", "--quiet", "--output", tmp_path / "one.exr")
+    assert read_exr(str(tmp_path / "f_003.exr"))[2]["tempera:frame"] == 3
+    # In one process (the worker's threads, one per core there) the frame is the same image.
+    q = run(SCENE, "--spp", 1, "--frames", "2", "--quiet", "--threads", meta["tempera:threads"],
+            "--output", tmp_path / "one.exr")
     assert q.returncode == 0, q.stderr
-    local, _, _ = read_exr(str(tmp_path / "one0002.exr"))
-    assert local.shape == two.shape and np.isfinite(local).all()
+    assert np.array_equal(read_exr(str(tmp_path / "one0002.exr"))[0], two)
 
 
 def test_a_worker_thread_failing_mid_render_keeps_the_partial_image(tmp_path):

@@ -98,7 +98,11 @@ class ClusterRender:
         self._final: RenderState | None = None
 
     # -- running ---------------------------------------------------------------------
-    def start(self) -> None:
+    def prepare(self) -> None:
+        """Send the scene and build every share (a scene the core refuses fails here);
+        start() does it first when not done yet."""
+        if self.shares:
+            return
         t0 = time.perf_counter()
         workers = _workers(self.client)
         if not workers:
@@ -127,6 +131,11 @@ class ClusterRender:
         self.data.warnings += [w for w in warnings if w not in self.data.warnings]
         self.has_light = bool(has_light)
         self.timings["transfer"] = time.perf_counter() - t0
+
+    def start(self) -> None:
+        if self._start is not None:
+            raise ClusterError("this render has started already")
+        self.prepare()
         self._start = time.perf_counter()
         for f in [s.actor.start() for s in self.shares]:
             f.result()
