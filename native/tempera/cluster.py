@@ -23,7 +23,7 @@ from concurrent.futures import TimeoutError as FutureTimeout
 import numpy as np
 
 from .cluster_state import RenderState, merge
-from .renderer import RenderSettings, Snapshot
+from .renderer import RenderSettings, Snapshot, run_to_end
 from .scene_data import SceneData, SceneError
 
 CONNECT_TIMEOUT = 5.0   # seconds to reach a scheduler before giving up with a clear error
@@ -246,13 +246,7 @@ class ClusterRender:
                 pass
 
     def run(self, progress=None, interval: float = 0.5) -> Snapshot:
-        self.start()
-        while not self.wait(interval):
-            if progress:
-                progress(self.progress(), self)
-        if progress:
-            progress(1.0, self)
-        return self.snapshot()
+        return run_to_end(self, progress, interval)
 
     # -- results ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:

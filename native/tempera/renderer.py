@@ -277,13 +277,7 @@ class Renderer:
 
     def run(self, progress=None, interval: float = 0.5) -> Snapshot:
         """Render to the end; progress(fraction, renderer) is called every interval seconds."""
-        self.start()
-        while not self.wait(interval):
-            if progress:
-                progress(self.progress(), self)
-        if progress:
-            progress(1.0, self)
-        return self.snapshot()
+        return run_to_end(self, progress, interval)
 
     # -- results ---------------------------------------------------------------------
     @property
@@ -421,6 +415,18 @@ class Renderer:
         d["max_bounces"] = self.scene.data.max_bounces
         d["threads"] = len(self.workers)
         return d
+
+
+def run_to_end(render, progress=None, interval: float = 0.5) -> Snapshot:
+    """start(), wait() with progress(fraction, render) every interval seconds, snapshot():
+    for a Renderer, or anything with its interface (tempera.cluster.ClusterRender)."""
+    render.start()
+    while not render.wait(interval):
+        if progress:
+            progress(render.progress(), render)
+    if progress:
+        progress(1.0, render)
+    return render.snapshot()
 
 
 def pt_snapshot(sums, sum_sq, samples: int, filter_width: float, splats: bool) -> Snapshot:

@@ -64,6 +64,14 @@ def on_cluster(client, data, s):
     return snap, render.stats(), render
 
 
+def started(render):
+    """render started, once its first samples are in."""
+    render.start()
+    while render.stats()["samples"] == 0:
+        assert not render.wait(0.2)
+    return render
+
+
 def test_pt_merge_is_the_one_process_render(client, box):
     s = settings("pt", spp=16)
     local, local_stats, _ = one_process(box, s)
@@ -140,11 +148,8 @@ def test_merge_of_states_is_associative_and_keeps_the_parts(box):
 
 
 def test_preview_then_cancel_keeps_the_partial_merge(client, box):
-    render = ClusterRender(box, settings("pssmlt", spp=None, time=60.0), client)
-    render.start()
+    render = started(ClusterRender(box, settings("pssmlt", spp=None, time=60.0), client))
     try:
-        while render.stats()["samples"] == 0:
-            assert not render.wait(0.2)
         preview = render.snapshot()
         assert np.isfinite(preview.image).all() and preview.image[..., :3].max() > 0
         render.cancel()
@@ -206,13 +211,10 @@ def test_a_failing_worker_thread_stops_the_share_with_its_reason(client, box):
     """A share whose worker thread fails makes the render stop everywhere with that reason
     (issue 9 on a cluster), and the image keeps every share's sums."""
     s = settings("pt", spp=None, time=30.0)
-    render = ClusterRender(box, s, client)
-    render.start()
+    render = started(ClusterRender(box, s, client))
     try:
-        while render.stats()["samples"] == 0:
-            assert not render.wait(0.2)
-        victim = render.shares[0].address
-        client.run(_break_worker_thread, workers=[victim])
+        victim = render.shares[0]
+        client.run(_break_worker_thread, victim.future.key, workers=[victim.address])
         with pytest.raises(ClusterError, match="injected failure"):
             assert render.wait(30.0)
     finally:
@@ -221,21 +223,18 @@ def test_a_failing_worker_thread_stops_the_share_with_its_reason(client, box):
     assert np.isfinite(snap.image).all() and snap.image[..., :3].mean() > 0
 
 
-def _break_worker_thread(dask_worker=None):
+def _break_worker_thread(key, dask_worker=None):
     """On a worker: what Renderer._work does when a render thread raises (the error kept
     for wait(), every thread told to stop). render.py's test fails a real thread."""
-    share = next(iter(dask_worker.state.actors.values()))
+    share = dask_worker.state.actors[key]
     share.renderer._errors.append(RuntimeError("injected failure"))
     share.renderer.cancel()
 
 
 def test_a_killed_worker_loses_only_its_share(client, box):
     s = settings("pt", spp=None, time=10.0)
-    render = ClusterRender(box, s, client)
-    render.start()
+    render = started(ClusterRender(box, s, client))
     try:
-        while render.stats()["samples"] == 0:
-            assert not render.wait(0.2)
         render.snapshot()  # a preview: each share's sums so far are pulled
         victim = render.shares[1].address
         pid = client.run(os.getpid, workers=[victim])[victim]
