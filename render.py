@@ -334,7 +334,7 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
         settings.validate()  # the options with the scene's own settings
     except SceneError as e:
         fail(f"{blend_name}: {e}", EXIT_USAGE)
-    client = cluster_client(args, blend_name) if args.workers or args.scheduler else None
+    client = cluster_client(args, blend_name, interrupts) if args.workers or args.scheduler else None
     if args.frames:
         return render_frames(args, scene, blend_name, client, interrupts)
     t0 = time.perf_counter()
@@ -427,14 +427,20 @@ def write_outputs(paths, snap, metadata, view) -> list:
     return written
 
 
-def cluster_client(args, blend_name):
-    """A Dask client: to --scheduler, or to a new LocalCluster of --workers processes."""
+def cluster_client(args, blend_name, interrupts):
+    """A Dask client: to --scheduler, or to a new LocalCluster of --workers processes. A
+    Ctrl-C reaches the worker processes too (one process group) and can fail their start."""
     from tempera.cluster import ClusterError, connect
 
     try:
-        return connect(args.scheduler, args.workers, threads_per_worker=args.threads or None)
+        client = connect(args.scheduler, args.workers, threads_per_worker=args.threads or None)
     except ClusterError as e:
         fail(f"{blend_name}: {e}")
+    except Exception as e:  # noqa: BLE001 - a LocalCluster that cannot start
+        interrupts.check("while the cluster started")
+        fail(f"{blend_name}: cannot start a local Dask cluster: {type(e).__name__}: {e}")
+    interrupts.check("while the cluster started")
+    return client
 
 
 def close_client(client):
