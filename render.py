@@ -36,7 +36,11 @@ class Interrupts:
             fail(f"interrupted {when}; nothing was rendered", EXIT_INTERRUPTED)
 
 
-INTERRUPTS = Interrupts()  # first of all: a Ctrl-C during the imports below is taken too
+# First of all: a Ctrl-C during the imports below is taken too. The --workers cluster's
+# processes run this line as well (multiprocessing's spawn imports this file as
+# __mp_main__), so a terminal's Ctrl-C to the process group leaves them alive until the
+# client has stopped them and gathered their films.
+INTERRUPTS = Interrupts()
 
 import argparse  # noqa: E402
 import math  # noqa: E402
