@@ -1,10 +1,12 @@
 #include "texture_bindings.h"
 
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/tuple.h>
 
 #include <algorithm>
 #include <new>
 #include <stdexcept>
+#include <tuple>
 
 #include "image_texture.h"
 #include "procedural/checker_texture.h"
@@ -88,6 +90,39 @@ void bind_image_texture(nb::module_& m) {
              nb::arg("mipmaps") = true,
              "texels: (H, W, 4) uint8 (an 8-bit image, value = byte / 255), kept as bytes.")
         .def_prop_ro("stores_bytes", &ImageTexture::stores_bytes)
+        // Pickling (a cluster's workers receive the scene as arrays): the image as given
+        // (floats, or the bytes of an 8-bit image; the other array empty) and its flags; the
+        // mip levels are rebuilt from it, exactly as the first time.
+        .def("__getstate__",
+             [](const ImageTexture& t) {
+                 size_t h = t.stores_bytes() ? 0 : size_t(t.height()), w = t.stores_bytes() ? 0 : size_t(t.width());
+                 size_t hb = t.stores_bytes() ? size_t(t.height()) : 0, wb = t.stores_bytes() ? size_t(t.width()) : 0;
+                 float* p = new float[t.texels().size() + 1];
+                 std::copy(t.texels().begin(), t.texels().end(), p);
+                 nb::capsule owner(p, [](void* q) noexcept { delete[] static_cast<float*>(q); });
+                 uint8_t* b = new uint8_t[t.bytes().size() + 1];
+                 std::copy(t.bytes().begin(), t.bytes().end(), b);
+                 nb::capsule owner_b(b, [](void* q) noexcept { delete[] static_cast<uint8_t*>(q); });
+                 size_t shape[3] = {h, w, 4}, shape_b[3] = {hb, wb, 4};
+                 return nb::make_tuple(nb::ndarray<nb::numpy, float>(p, 3, shape, owner),
+                                       nb::ndarray<nb::numpy, uint8_t>(b, 3, shape_b, owner_b),
+                                       t.associated_alpha(), t.srgb_encoded(), t.num_levels() > 1);
+             })
+        .def("__setstate__",
+             [](ImageTexture* self,
+                const std::tuple<In<float>, nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu>,
+                                 bool, bool, bool>& state) {
+                 const In<float>& texels = std::get<0>(state);
+                 const auto& bytes = std::get<1>(state);
+                 if (texels.ndim() != 3 || texels.shape(2) != 4 || bytes.ndim() != 3 || bytes.shape(2) != 4)
+                     throw std::invalid_argument("an image texture's state takes (H, W, 4) arrays");
+                 if (bytes.shape(0) > 0)
+                     new (self) ImageTexture(bytes.data(), int(bytes.shape(1)), int(bytes.shape(0)),
+                                             std::get<2>(state), std::get<3>(state), std::get<4>(state));
+                 else
+                     new (self) ImageTexture(texels.data(), int(texels.shape(1)), int(texels.shape(0)),
+                                             std::get<2>(state), std::get<3>(state), std::get<4>(state));
+             })
         .def_prop_ro("width", &ImageTexture::width)
         .def_prop_ro("height", &ImageTexture::height)
         .def_prop_ro("num_levels", &ImageTexture::num_levels)
