@@ -141,6 +141,7 @@ def parse_args(argv, scene_from_blender: bool):
                      help="chains per worker")
     mlt.add_argument("--independent-level", action="store_true", default=None, help="remlt: the hottest level samples independently (eps = inf), as the path tracer; --eps inf does so explicitly")
     mlt.add_argument("--independent-share", type=number(0, 1), metavar="S", help="remlt, with --independent-level: the share of all paths the independent level draws")
+    mlt.add_argument("--metropolis-weight", type=number(0, 1000, low_open=True), metavar="W", help="remlt, with --independent-level: a Metropolis sample counts as W independent paths when the levels are combined (unbiased at any W > 0; lower trusts the path tracer's paths more)")
     mlt.add_argument("--adapt-rounds", type=integer(0, 20), metavar="R", help="remlt: pilot rounds (~5%% of the samples, discarded) that place the levels at equal swap rejection")
     mlt.add_argument("--target-acceptance", type=number(0, 1), metavar="A", help="remlt, with --adapt-rounds: each level's step size moves toward this acceptance (0: off)")
     mlt.add_argument("--write-levels", metavar="PATH",
@@ -226,7 +227,8 @@ def overrides(args) -> dict:
              "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains,
              "pixel_filter": args.pixel_filter,
              "independent_level": args.independent_level, "independent_share": args.independent_share,
-             "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance}
+             "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance,
+             "metropolis_weight": args.metropolis_weight}
     if args.write_levels:
         given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}

@@ -110,6 +110,13 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "draws (0: one per ladder step, as every level). More favours the path "
                     "tracer's strengths (even noise, no bright spots); less leaves more "
                     "paths to the Metropolis levels for hard light")
+    metropolis_weight: FloatProperty(
+        name="Metropolis Weight", default=1.0, min=0.001, max=1000.0, soft_min=0.01, soft_max=1.0,
+        description="REMLT with an independent top level: how many independent paths one "
+                    "Metropolis sample counts as when the levels are combined (1: as one). "
+                    "Lower trusts the path tracer's paths more (smoother on easy lighting, "
+                    "and unbiased at any value); higher trusts the chains more where "
+                    "light is hard to find")
     adapt_rounds: IntProperty(
         name="Ladder Pilot Rounds", default=0, min=0, max=20, soft_max=6,
         description="REMLT: rounds of a short pilot (about 5% of the samples, discarded) "

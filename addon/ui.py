@@ -96,6 +96,7 @@ class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
             col.prop(props, "eps_ratio")
             col.prop(props, "independent_level")
             col.prop(props, "independent_share")
+            col.prop(props, "metropolis_weight")
             col.prop(props, "exchange_interval")
             col = layout.column(align=True)
             col.prop(props, "adapt_rounds")

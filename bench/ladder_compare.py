@@ -8,6 +8,12 @@ machine, in a shell that first does `echo -15 > /proc/self/autogroup`:
 
     .venv/bin/python bench/ladder_compare.py --seconds 5 --seeds 8 --threads 1 \
         --out bench/results/ladder_5s.json
+
+With --cpu, the budget is CPU seconds instead: each render is cancelled when the process
+has spent that much CPU time on it (the process runs one render at a time), so that on a
+machine loaded far beyond its cores every method receives the same work, whatever share of
+a core it is given. A method's start-up costs (the bootstrap, the first generation) count
+in its budget as they would in a wall-clock one.
 """
 from __future__ import annotations
 
@@ -23,7 +29,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 
-from suite.renderers import load_reference, open_scene, render_tempera  # noqa: E402
+from suite.renderers import KEPT_STATS, RenderOutput, load_reference, open_scene, render_tempera  # noqa: E402
+from tempera.renderer import Renderer, RenderSettings  # noqa: E402
 from tempera.image_io import read_exr  # noqa: E402
 from tempera.metrics import relative_mse  # noqa: E402
 
@@ -44,6 +51,14 @@ CONFIGS = {
                                 "independent_share": 0.5}),
     "remlt-share75": ("remlt", {"levels": 4, "independent_level": True, "adapt_rounds": 4,
                                 "independent_share": 0.75}),
+    # The weighted balance heuristic: a Metropolis sample counts as w independent ones.
+    "remlt-w50": ("remlt", {"metropolis_weight": 0.5}),
+    "remlt-w25": ("remlt", {"metropolis_weight": 0.25}),
+    "remlt-w10": ("remlt", {"metropolis_weight": 0.1}),
+    "remlt-s50": ("remlt", {"independent_share": 0.5}),
+    "remlt-s50-w25": ("remlt", {"independent_share": 0.5, "metropolis_weight": 0.25}),
+    "remlt-s75-w25": ("remlt", {"independent_share": 0.75, "metropolis_weight": 0.25}),
+    "remlt-s75-w10": ("remlt", {"independent_share": 0.75, "metropolis_weight": 0.1}),
 }
 
 
@@ -65,6 +80,30 @@ def load(name: str, external_root: Path):
     return data, mean, var
 
 
+def render_cpu(data, algorithm: str, cpu_seconds: float, seed: int, threads: int,
+               overrides: dict) -> RenderOutput:
+    """A render stopped after cpu_seconds of this process's CPU time (a wall-clock cap of
+    60x that keeps a starved render from running forever)."""
+    settings = RenderSettings(algorithm=algorithm, time=60.0 * cpu_seconds, seed=seed,
+                              threads=threads, **overrides)
+    renderer = Renderer(data, settings)
+    cpu0 = time.process_time()
+    renderer.start()
+    while not renderer.wait(0.01):
+        if time.process_time() - cpu0 >= cpu_seconds:
+            renderer.cancel()
+            renderer.wait()
+            break
+    cpu = time.process_time() - cpu0
+    snap = renderer.snapshot()
+    stats = renderer.stats()
+    kept = {k: stats[k] for k in KEPT_STATS + EXTRA_STATS if k in stats}
+    return RenderOutput(snap.image[..., :3].copy(), renderer.elapsed, renderer.elapsed, cpu, kept)
+
+
+EXTRA_STATS = ("effective_samples", "tempered_restarts", "extra_independent_samples", "generations")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=5.0)
@@ -74,6 +113,7 @@ def main() -> None:
     p.add_argument("--configs", nargs="+", default=list(CONFIGS))
     p.add_argument("--external-root", type=Path, default=ROOT.parents[1])
     p.add_argument("--out", type=Path)
+    p.add_argument("--cpu", action="store_true", help="--seconds are CPU seconds per render")
     args = p.parse_args()
     results = []
     for name in args.scenes:
@@ -81,16 +121,20 @@ def main() -> None:
         for seed in range(args.seeds):
             for config in args.configs:
                 algorithm, overrides = CONFIGS[config]
-                out = render_tempera(data, algorithm, args.seconds, seed, args.threads, dict(overrides))
+                if args.cpu:
+                    out = render_cpu(data, algorithm, args.seconds, seed, args.threads, dict(overrides))
+                else:
+                    out = render_tempera(data, algorithm, args.seconds, seed, args.threads, dict(overrides))
                 err = relative_mse(out.image, ref, reference_variance=ref_var)
                 row = {"scene": name, "config": config, "seed": seed, "relmse": err,
                        "wall": out.wall, "cpu": out.cpu,
                        "mean_ratio": float(out.image.mean() / ref.mean()),
-                       **{k: out.stats.get(k) for k in ("spp", "acceptance", "swap_acceptance")}}
+                       **{k: out.stats.get(k) for k in ("spp", "acceptance", "swap_acceptance") + EXTRA_STATS}}
                 results.append(row)
                 print(json.dumps(row), flush=True)
     if args.out:
-        args.out.write_text(json.dumps({"seconds": args.seconds, "threads": args.threads,
+        args.out.write_text(json.dumps({"seconds": args.seconds, "cpu_budget": args.cpu,
+                                        "threads": args.threads,
                                         "seeds": args.seeds, "time": time.ctime(),
                                         "results": results}, indent=1))
     print(summary(results))

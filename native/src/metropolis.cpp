@@ -38,6 +38,8 @@ void MltConfig::validate() const {
         throw std::invalid_argument("extra independent points must lie in 0..1024 per ladder step");
     if (extra_independent > 0 && !std::isinf(eps_rel.back()))
         throw std::invalid_argument("extra independent points need an independent top level (eps = infinity)");
+    if (!(metropolis_weight > 0.0) || !std::isfinite(metropolis_weight))
+        throw std::invalid_argument("the Metropolis weight must be positive and finite");
     if (pilot_round < 1) throw std::invalid_argument("the pilot's first round needs at least one generation");
 }
 
@@ -110,14 +112,18 @@ uint64_t ChainPopulation::chain_key(int c) const {
 
 void ChainPopulation::set_levels(double b) {
     // Every level records one sample per ladder step; the independent one 1 + extra.
-    std::vector<double> eps(K_), n(K_, 1.0);
+    // The mixture counts them with the weights beta_k (metropolis_weight): beta_k n_k.
+    std::vector<double> eps(K_), n(K_, 1.0), counted(K_);
     n[K_ - 1] += config_.extra_independent;
     level_share_.resize(K_);
+    mis_weight_.resize(K_);
     for (int k = 0; k < K_; ++k) {
         eps[k] = independent_[k] ? config_.eps_rel[k] : config_.eps_rel[k] * b;
         level_share_[k] = 1.0 / n[k];
+        mis_weight_[k] = independent_[k] ? 1.0 : config_.metropolis_weight;
+        counted[k] = mis_weight_[k] * n[k];
     }
-    mixture_.set(b, eps, n);
+    mixture_.set(b, eps, counted);
     exchange_.set_eps(eps);
 }
 
@@ -225,8 +231,8 @@ void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& 
 void ChainPopulation::splat(int level, const PathValue& v, double weight) {
     if (!(weight > 0.0) || !(v.I > 0.0)) return;  // nothing to add, or a guarded value
     if (config_.combine == Combine::Mis || K_ == 1) {  // one level: the same estimator
-        double d = mixture_.mixture_density(v.I);
-        film_.add(v.at, v.radiance, weight / d, weight * mixture_.mixture_density_db(v.I) / (d * d));
+        double d = mixture_.mixture_density(v.I), beta = mis_weight_[level] * weight;
+        film_.add(v.at, v.radiance, beta / d, beta * mixture_.mixture_density_db(v.I) / (d * d));
     } else if (level == 0) {
         double f = v.I + mixture_.eps(0);  // weight c_0 / f, c_0 = b + eps_0
         film_.add(v.at, v.radiance, weight * mixture_.level_weight(0, v.I), weight / f);

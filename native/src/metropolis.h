@@ -64,6 +64,12 @@ struct MltConfig {
     // independent level's share of the paths (it needs an independent top level). They
     // count as n_top = 1 + extra in the balance heuristic.
     int extra_independent = 0;
+    // The balance heuristic's weight of a Metropolis (finite-eps) sample relative to an
+    // independent one: the mixture counts beta n_k samples at each finite level, and a
+    // level-k sample adds beta_k f / sum_j beta_j n_j p_j. Any fixed beta > 0 keeps the
+    // weights a partition of unity at every x, so the image stays unbiased; beta < 1
+    // discounts correlated samples (a chain's n steps are worth fewer independent ones).
+    double metropolis_weight = 1.0;
     int64_t bootstrap = 0;             // raised to at least 10 x chains
     uint64_t seed = 0;
     int worker = 0;
@@ -257,6 +263,7 @@ class ChainPopulation {
     uint64_t round_trips_ = 0;
     uint64_t extra_samples_ = 0;
     std::vector<double> level_share_;  // 1 / n_k: a level's own image is normalised per step
+    std::vector<double> mis_weight_;   // beta_k: metropolis_weight, 1 at the independent level
     int pilot_rounds_left_ = 0;
     std::vector<float> step_scale_;    // per level
     std::vector<double> round_accept_, round_proposals_;  // the stats when the round began

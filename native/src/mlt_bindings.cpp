@@ -31,7 +31,8 @@ Combine parse_combine(const std::string& s) {
 MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_step_prob, double s1,
                       double s2, int exchange_interval, const std::string& combine,
                       bool level_images, int chains, int64_t bootstrap, int adapt_rounds,
-                      int pilot_round, double target_acceptance, int extra_independent) {
+                      int pilot_round, double target_acceptance, int extra_independent,
+                      double metropolis_weight) {
     MltConfig c;
     c.seed = seed;
     c.worker = worker;
@@ -48,6 +49,7 @@ MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_st
     c.pilot_round = pilot_round;
     c.target_acceptance = target_acceptance;
     c.extra_independent = extra_independent;
+    c.metropolis_weight = metropolis_weight;
     c.validate();
     return c;
 }
@@ -179,13 +181,15 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t proposals,
                 In<double> eps, double large_step_prob, double s1, double s2, int exchange_interval,
                 const std::string& combine, bool level_images, int chains, int64_t bootstrap,
-                int adapt_rounds, int pilot_round, double target_acceptance, int extra_independent) {
+                int adapt_rounds, int pilot_round, double target_acceptance, int extra_independent,
+                double metropolis_weight) {
                  if (num_workers <= 0 || worker < 0 || worker >= num_workers)
                      throw std::invalid_argument("worker index out of range");
                  const Scene& sc = get_scene(scene);
                  MltConfig c = make_config(seed, worker, eps, large_step_prob, s1, s2, exchange_interval,
                                            combine, level_images, chains, bootstrap, adapt_rounds,
-                                           pilot_round, target_acceptance, extra_independent);
+                                           pilot_round, target_acceptance, extra_independent,
+                                           metropolis_weight);
                  new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers, proposals)};
              },
              nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("proposals"),
@@ -193,7 +197,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              nb::arg("s2") = 1.0 / 64, nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis",
              nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0,
              nb::arg("adapt_rounds") = 0, nb::arg("pilot_round") = 8,
-             nb::arg("target_acceptance") = 0.0, nb::arg("extra_independent") = 0)
+             nb::arg("target_acceptance") = 0.0, nb::arg("extra_independent") = 0,
+             nb::arg("metropolis_weight") = 1.0)
         .def("start", [](PyMlt& t) { return t.mlt->start(); }, NoGil())
         .def("intersect_done",
              [](PyMlt& t, In<int32_t> prim) { return t.wf().intersect_done(prim.data(), int(prim.size())); },
@@ -255,13 +260,13 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                 int extra_dims, uint64_t seed, In<double> eps, double large_step_prob, double s1, double s2,
                 int exchange_interval, const std::string& combine, bool level_images, int chains,
                 int64_t bootstrap, int adapt_rounds, int pilot_round, double target_acceptance,
-                int extra_independent) {
+                int extra_independent, double metropolis_weight) {
                  int rows = int(grid.shape(0)), cols = int(grid.shape(1));
                  ToyTarget target(std::vector<double>(grid.data(), grid.data() + grid.size()), rows, cols,
                                   extra_dims);
                  MltConfig c = make_config(seed, 0, eps, large_step_prob, s1, s2, exchange_interval, combine,
                                            level_images, chains, bootstrap, adapt_rounds, pilot_round,
-                                           target_acceptance, extra_independent);
+                                           target_acceptance, extra_independent, metropolis_weight);
                  new (self) PyToy{std::make_unique<ToyMetropolis>(target, c)};
              },
              nb::arg("grid"), nb::arg("extra_dims") = 0, nb::arg("seed") = 0, nb::arg("eps"),
@@ -269,7 +274,7 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis", nb::arg("level_images") = false,
              nb::arg("chains") = 256, nb::arg("bootstrap") = 0, nb::arg("adapt_rounds") = 0,
              nb::arg("pilot_round") = 8, nb::arg("target_acceptance") = 0.0,
-             nb::arg("extra_independent") = 0)
+             nb::arg("extra_independent") = 0, nb::arg("metropolis_weight") = 1.0)
         .def("bootstrap", [](PyToy& t) { return t.toy->bootstrap(); }, NoGil())
         .def("start_at",
              [](PyToy& t, In<float> x, double b) {

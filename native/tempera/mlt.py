@@ -105,6 +105,8 @@ def validate(settings) -> None:
         raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
     if not (0.0 <= s.target_acceptance < 1.0):
         raise SceneError(f"target acceptance must lie in [0, 1), got {s.target_acceptance}")
+    if not (0.0 < s.metropolis_weight <= 1e6 and np.isfinite(s.metropolis_weight)):
+        raise SceneError(f"Metropolis weight must be positive and finite, got {s.metropolis_weight}")
     if not (0.0 <= s.independent_share < 1.0):
         raise SceneError(f"independent share must lie in [0, 1), got {s.independent_share}")
     if s.algorithm in MLT_ALGORITHMS:
@@ -201,7 +203,8 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 adapt_rounds=settings.adapt_rounds,
                                 pilot_round=pilot_round(settings, proposals, num_workers),
                                 target_acceptance=settings.target_acceptance,
-                                extra_independent=extra_independent(settings, len(eps)))
+                                extra_independent=extra_independent(settings, len(eps)),
+                                metropolis_weight=settings.metropolis_weight)
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:

@@ -69,6 +69,7 @@ class RenderSettings:
     independent_share: float = 0.0  # remlt: its share of the paths; 0: one per ladder step
     adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
     target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
+    metropolis_weight: float = 1.0  # remlt: a Metropolis sample's MIS weight vs an independent one
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
