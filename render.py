@@ -142,6 +142,7 @@ def parse_args(argv, scene_from_blender: bool):
     mlt.add_argument("--independent-level", action="store_true", default=None, help="remlt: the hottest level samples independently (eps = inf), as the path tracer; --eps inf does so explicitly")
     mlt.add_argument("--independent-share", type=number(0, 1), metavar="S", help="remlt, with --independent-level: the share of all paths the independent level draws")
     mlt.add_argument("--metropolis-weight", type=number(0, 1000, low_open=True), metavar="W", help="remlt, with --independent-level: a Metropolis sample counts as W independent paths when the levels are combined (unbiased at any W > 0; lower trusts the path tracer's paths more)")
+    mlt.add_argument("--auto-split", action=argparse.BooleanOptionalAction, default=None, help="remlt, with --independent-level: after 32 generations choose the independent level's share of the paths (up to 90%%) and each level's combination weight from the render's own statistics (overrides --independent-share and --metropolis-weight)")
     mlt.add_argument("--adapt-rounds", type=integer(0, 20), metavar="R", help="remlt: pilot rounds (~5%% of the samples, discarded) that place the levels at equal swap rejection")
     mlt.add_argument("--target-acceptance", type=number(0, 1), metavar="A", help="remlt, with --adapt-rounds: each level's step size moves toward this acceptance (0: off)")
     mlt.add_argument("--write-levels", metavar="PATH",
@@ -228,7 +229,7 @@ def overrides(args) -> dict:
              "pixel_filter": args.pixel_filter,
              "independent_level": args.independent_level, "independent_share": args.independent_share,
              "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance,
-             "metropolis_weight": args.metropolis_weight}
+             "metropolis_weight": args.metropolis_weight, "auto_split": args.auto_split}
     if args.write_levels:
         given["level_images"] = True
     values = {k: v for k, v in given.items() if v is not None}

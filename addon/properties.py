@@ -110,6 +110,13 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "draws (0: one per ladder step, as every level). More favours the path "
                     "tracer's strengths (even noise, no bright spots); less leaves more "
                     "paths to the Metropolis levels for hard light")
+    auto_split: BoolProperty(
+        name="Automatic Split", default=False,
+        description="REMLT with an independent top level: after a few generations, the render "
+                    "chooses how many of its paths the independent level draws (up to 90%) and "
+                    "how much each Metropolis level's samples count, from how unevenly the path "
+                    "tracer's paths carry the light in each part of the image and how correlated "
+                    "the chains are. Overrides Independent Share and Metropolis Weight")
     metropolis_weight: FloatProperty(
         name="Metropolis Weight", default=1.0, min=0.001, max=1000.0, soft_min=0.01, soft_max=1.0,
         description="REMLT with an independent top level: how many independent paths one "

@@ -8,7 +8,7 @@ from dataclasses import fields
 # Properties whose name is also a RenderSettings field, passed through as they are.
 SAME_NAME = ("seed", "threads", "max_bounces", "levels", "eps_ratio", "exchange_interval",
              "large_step_prob", "s1", "s2", "independent_level", "independent_share", "adapt_rounds",
-             "target_acceptance", "metropolis_weight")
+             "target_acceptance", "metropolis_weight", "auto_split")
 
 
 def scene_settings(props, frame: int = 0) -> dict:

@@ -59,6 +59,8 @@ CONFIGS = {
     "remlt-s50-w25": ("remlt", {"independent_share": 0.5, "metropolis_weight": 0.25}),
     "remlt-s75-w25": ("remlt", {"independent_share": 0.75, "metropolis_weight": 0.25}),
     "remlt-s75-w10": ("remlt", {"independent_share": 0.75, "metropolis_weight": 0.1}),
+    # The automatic split (budget_split.h): share and weights chosen by the render.
+    "remlt-auto": ("remlt", {"auto_split": True}),
 }
 
 
@@ -101,7 +103,8 @@ def render_cpu(data, algorithm: str, cpu_seconds: float, seed: int, threads: int
     return RenderOutput(snap.image[..., :3].copy(), renderer.elapsed, renderer.elapsed, cpu, kept)
 
 
-EXTRA_STATS = ("effective_samples", "tempered_restarts", "extra_independent_samples", "generations")
+EXTRA_STATS = ("effective_samples", "tempered_restarts", "extra_independent_samples", "generations",
+               "independent_share", "mis_weights")
 
 
 def main() -> None:

@@ -1,5 +1,6 @@
 #include "metropolis.h"
 
+#include "budget_split.h"
 #include "ladder_schedule.h"
 
 #include <algorithm>
@@ -36,6 +37,9 @@ void MltConfig::validate() const {
         throw std::invalid_argument("the target acceptance must lie in [0, 1)");
     if (extra_independent < 0 || extra_independent > 1024)
         throw std::invalid_argument("extra independent points must lie in 0..1024 per ladder step");
+    if (auto_split && (eps_rel.size() < 2 || !std::isinf(eps_rel.back())))
+        throw std::invalid_argument("the automatic split needs an independent top level (eps = infinity)");
+    if (split_generation < 1) throw std::invalid_argument("the split's generation must be >= 1");
     if (extra_independent > 0 && !std::isinf(eps_rel.back()))
         throw std::invalid_argument("extra independent points need an independent top level (eps = infinity)");
     if (!(metropolis_weight > 0.0) || !std::isfinite(metropolis_weight))
@@ -94,6 +98,15 @@ ChainPopulation::ChainPopulation(const MltConfig& config, int width, int height,
     boot_image_.assign(size_t(width) * height * 3, 0.0);
     stats_.resize(K_);
     ladder_I_.resize(K_);
+    active_extra_ = config_.auto_split ? 0 : config_.extra_independent;  // auto: equal split first
+    split_pending_ = config_.auto_split;
+    tiles_x_ = (width + kSplitTile - 1) / kSplitTile;
+    size_t tiles = size_t(tiles_x_) * ((height + kSplitTile - 1) / kSplitTile);
+    if (config_.auto_split) {
+        tile_sum_.assign(tiles, 0.0);
+        tile_sq_.assign(tiles, 0.0);
+        tile_n_.assign(tiles, 0.0);
+    }
     exchange_ = ReplicaExchange(std::vector<double>(K_, 0.0));
     set_levels(0.0);
     bool adapt_steps = config_.target_acceptance > 0.0;
@@ -114,13 +127,14 @@ void ChainPopulation::set_levels(double b) {
     // Every level records one sample per ladder step; the independent one 1 + extra.
     // The mixture counts them with the weights beta_k (metropolis_weight): beta_k n_k.
     std::vector<double> eps(K_), n(K_, 1.0), counted(K_);
-    n[K_ - 1] += config_.extra_independent;
+    bool split_chosen = int(mis_weight_.size()) == K_ && !std::isnan(split_share_);
+    n[K_ - 1] += active_extra_;
     level_share_.resize(K_);
     mis_weight_.resize(K_);
     for (int k = 0; k < K_; ++k) {
         eps[k] = independent_[k] ? config_.eps_rel[k] : config_.eps_rel[k] * b;
         level_share_[k] = 1.0 / n[k];
-        mis_weight_[k] = independent_[k] ? 1.0 : config_.metropolis_weight;
+        if (!split_chosen) mis_weight_[k] = independent_[k] ? 1.0 : config_.metropolis_weight;
         counted[k] = mis_weight_[k] * n[k];
     }
     mixture_.set(b, eps, counted);
@@ -131,6 +145,7 @@ void ChainPopulation::set_levels(double b) {
 // per-pixel sums (a box filter when the film splats: positions in its margin fall outside)
 // are the image a render stopped before its first mutation shows.
 void ChainPopulation::add_to_bootstrap_image(const PathValue& v) {
+    add_tile_sample(v);
     if (!v.valid()) return;
     int pixel = v.at.pixel;
     if (film_.splats()) {
@@ -289,6 +304,7 @@ void ChainPopulation::step_chain(int c) {
     // The independent level splats its fresh point alone, like a path tracer (a guarded
     // one adds nothing, as the path tracer's zero).
     double keep = fresh ? 0.0 : 1.0 - a;
+    if (fresh && split_pending_) add_tile_sample(y);
     splat(k, y, a);
     splat(k, x, keep);
     record_h(c, a * (y.valid() ? y.I : 0.0) + keep * x.I);
@@ -317,6 +333,7 @@ void ChainPopulation::record_extra(const PathValue& v) {
     if (!running_) return;
     int k = K_ - 1;
     add_b_sample(int(extra_samples_ % kBBatches), v);
+    if (split_pending_) add_tile_sample(v);
     if (v.valid()) {
         splat(k, v, 1.0);
     } else {
@@ -427,6 +444,49 @@ void ChainPopulation::barrier_from_burn_in() {
         barrier += 1.0 - prob[i] / double(attempts[i]);
     }
     barrier_ = barrier;
+}
+
+void ChainPopulation::add_tile_sample(const PathValue& v) {
+    if (tile_n_.empty()) return;
+    int x, y;
+    if (film_.splats()) {
+        x = std::clamp(int(std::floor(v.at.film_x)), 0, film_.width() - 1);
+        y = std::clamp(int(std::floor(v.at.film_y)), 0, film_.height() - 1);
+    } else {
+        x = v.at.pixel % film_.width();
+        y = v.at.pixel / film_.width();
+    }
+    size_t t = size_t(y / kSplitTile) * tiles_x_ + x / kSplitTile;
+    tile_n_[t] += 1.0;
+    if (!v.valid()) return;  // a guarded value counts as a zero, as in b
+    tile_sum_[t] += v.I;
+    tile_sq_[t] += v.I * v.I;
+}
+
+void ChainPopulation::choose_split() {
+    // phi: the Metropolis levels' effective-sample fraction, from the autocorrelation of I
+    // (effective_samples); it is also each level's balance-heuristic weight from here on.
+    split_pending_ = false;
+    double ess = 0, n = 0;
+    std::vector<double> phi(K_, 1.0);
+    for (int k = 0; k < K_; ++k) {
+        if (independent_[k]) continue;
+        double e = effective_samples(k), p = double(stats_[k].proposals);
+        if (!std::isfinite(e) || !(p > 0)) continue;
+        phi[k] = std::clamp(e / p, 0.02, 1.0);
+        ess += e;
+        n += p;
+    }
+    double mean_phi = n > 0 ? std::clamp(ess / n, 0.02, 1.0) : 1.0;
+    BudgetSplit split = choose_budget_split(tile_sum_, tile_sq_, tile_n_, mean_phi, mixture_.b(), K_,
+                                            config_.extra_independent);
+    split_share_ = split.share;
+    active_extra_ = split.extra;
+    for (int k = 0; k < K_; ++k) mis_weight_[k] = independent_[k] ? 1.0 : phi[k];
+    set_levels(mixture_.b());
+    std::vector<double>().swap(tile_sum_);
+    std::vector<double>().swap(tile_sq_);
+    std::vector<double>().swap(tile_n_);
 }
 
 uint64_t ChainPopulation::tempered_restarts() const {

@@ -70,6 +70,12 @@ struct MltConfig {
     // weights a partition of unity at every x, so the image stays unbiased; beta < 1
     // discounts correlated samples (a chain's n steps are worth fewer independent ones).
     double metropolis_weight = 1.0;
+    // The automatic split (budget_split.h): after split_generation generations at the equal
+    // split, the independent level's share of the paths and the levels' weights beta_k are
+    // chosen from what the render measured; extra_independent is then the most extra points
+    // it may give the independent level per ladder step (the slots traced for them).
+    bool auto_split = false;
+    int split_generation = 32;
     int64_t bootstrap = 0;             // raised to at least 10 x chains
     uint64_t seed = 0;
     int worker = 0;
@@ -144,7 +150,14 @@ class ChainPopulation {
     void record_proposal(int c, const PathValue& v) { chains_[c].proposal = v; }
     // One of the extra independent points (a fresh uniform point, evaluated to v).
     void record_extra(const PathValue& v);
-    int extra_independent() const { return config_.extra_independent; }
+    // Extra points per ladder step now (the automatic split may change it once), and the
+    // most there can be (the slots the integrator keeps for them).
+    int extra_independent() const { return active_extra_; }
+    int max_extra_independent() const { return config_.extra_independent; }
+    // The automatic split's outcome: the independent level's share of the paths (NaN
+    // before it is decided or without it) and each level's balance-heuristic weight.
+    double independent_share() const { return split_share_; }
+    const std::vector<double>& mis_weights() const { return mis_weight_; }
     uint64_t extra_samples() const { return extra_samples_; }
     void step_ladder(int l);
     void step() {
@@ -153,6 +166,9 @@ class ChainPopulation {
             step_ladder(l);
         }
         if (pilot_rounds_left_ > 0 && total_steps_ >= pilot_end_ * ladders_) end_pilot_round();
+        if (split_pending_ && pilot_rounds_left_ == 0 &&
+            total_steps_ >= int64_t(config_.split_generation) * ladders_)
+            choose_split();
     }
     // Moves the levels to equal swap rejection, from the mean acceptance probabilities
     // since the last call, and clears those counts. Returns the barrier they measured.
@@ -228,6 +244,15 @@ class ChainPopulation {
     void step_chain(int c);
     void record_h(int c, double h);
     void add_b_sample(int batch, const PathValue& v);  // one more uniform sample of I
+    // Per film tile: sums of I and I^2 over the uniform points (bootstrap and independent
+    // level), the within-tile spread the automatic split weighs against the chains.
+    void add_tile_sample(const PathValue& v);
+    void choose_split();
+    std::vector<double> tile_sum_, tile_sq_, tile_n_;
+    int tiles_x_ = 0;
+    int active_extra_ = 0;
+    bool split_pending_ = false;
+    double split_share_ = std::nan("");
     uint64_t chain_key(int c) const;
 
     MltConfig config_;

@@ -1,6 +1,7 @@
 #include "mlt_bindings.h"
 
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "budget_split.h"
 #include "mlt_integrator.h"
 #include "toy_target.h"
 
@@ -32,7 +34,7 @@ MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_st
                       double s2, int exchange_interval, const std::string& combine,
                       bool level_images, int chains, int64_t bootstrap, int adapt_rounds,
                       int pilot_round, double target_acceptance, int extra_independent,
-                      double metropolis_weight) {
+                      double metropolis_weight, bool auto_split, int split_generation) {
     MltConfig c;
     c.seed = seed;
     c.worker = worker;
@@ -50,6 +52,8 @@ MltConfig make_config(uint64_t seed, int worker, In<double> eps, double large_st
     c.target_acceptance = target_acceptance;
     c.extra_independent = extra_independent;
     c.metropolis_weight = metropolis_weight;
+    c.auto_split = auto_split;
+    c.split_generation = split_generation;
     c.validate();
     return c;
 }
@@ -157,6 +161,11 @@ nb::dict population_stats(const ChainPopulation& p) {
     d["round_trips"] = p.round_trips();
     d["extra_independent_samples"] = p.extra_samples();
     d["independent_level"] = K > 0 && p.independent(K - 1);
+    d["independent_share"] = p.independent_share();  // the automatic split's; NaN otherwise
+    d["extra_per_step"] = p.extra_independent();
+    nb::list weights;
+    for (double w : p.mis_weights()) weights.append(w);
+    d["mis_weights"] = weights;
     d["message"] = p.message();
     return d;
 }
@@ -176,20 +185,30 @@ struct PyToy {
 void bind_mlt(nb::module_& m, SceneOf scene_of) {
     static SceneOf get_scene = scene_of;
 
+    // The automatic split's rule alone (budget_split.h), for tests: per-tile sums of I, I^2
+    // and counts of uniform points -> (share, extra points per ladder step).
+    m.def("budget_split", [](In<double> sum, In<double> sq, In<double> count, double phi, double b,
+                             int levels, int max_extra) {
+        auto vec = [](In<double> a) { return std::vector<double>(a.data(), a.data() + a.size()); };
+        BudgetSplit s = choose_budget_split(vec(sum), vec(sq), vec(count), phi, b, levels, max_extra);
+        return std::make_pair(s.share, s.extra);
+    }, nb::arg("sum"), nb::arg("sq"), nb::arg("count"), nb::arg("phi"), nb::arg("b"),
+       nb::arg("levels"), nb::arg("max_extra"));
+
     nb::class_<PyMlt>(m, "MltIntegrator")
         .def("__init__",
              [](PyMlt* self, nb::object scene, uint64_t seed, int worker, int num_workers, int64_t proposals,
                 In<double> eps, double large_step_prob, double s1, double s2, int exchange_interval,
                 const std::string& combine, bool level_images, int chains, int64_t bootstrap,
                 int adapt_rounds, int pilot_round, double target_acceptance, int extra_independent,
-                double metropolis_weight) {
+                double metropolis_weight, bool auto_split, int split_generation) {
                  if (num_workers <= 0 || worker < 0 || worker >= num_workers)
                      throw std::invalid_argument("worker index out of range");
                  const Scene& sc = get_scene(scene);
                  MltConfig c = make_config(seed, worker, eps, large_step_prob, s1, s2, exchange_interval,
                                            combine, level_images, chains, bootstrap, adapt_rounds,
                                            pilot_round, target_acceptance, extra_independent,
-                                           metropolis_weight);
+                                           metropolis_weight, auto_split, split_generation);
                  new (self) PyMlt{scene, std::make_unique<MltIntegrator>(sc, c, num_workers, proposals)};
              },
              nb::arg("scene"), nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("proposals"),
@@ -198,7 +217,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              nb::arg("level_images") = false, nb::arg("chains") = 4096, nb::arg("bootstrap") = 0,
              nb::arg("adapt_rounds") = 0, nb::arg("pilot_round") = 8,
              nb::arg("target_acceptance") = 0.0, nb::arg("extra_independent") = 0,
-             nb::arg("metropolis_weight") = 1.0)
+             nb::arg("metropolis_weight") = 1.0, nb::arg("auto_split") = false,
+             nb::arg("split_generation") = 32)
         .def("start", [](PyMlt& t) { return t.mlt->start(); }, NoGil())
         .def("intersect_done",
              [](PyMlt& t, In<int32_t> prim) { return t.wf().intersect_done(prim.data(), int(prim.size())); },
@@ -260,13 +280,14 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
                 int extra_dims, uint64_t seed, In<double> eps, double large_step_prob, double s1, double s2,
                 int exchange_interval, const std::string& combine, bool level_images, int chains,
                 int64_t bootstrap, int adapt_rounds, int pilot_round, double target_acceptance,
-                int extra_independent, double metropolis_weight) {
+                int extra_independent, double metropolis_weight, bool auto_split, int split_generation) {
                  int rows = int(grid.shape(0)), cols = int(grid.shape(1));
                  ToyTarget target(std::vector<double>(grid.data(), grid.data() + grid.size()), rows, cols,
                                   extra_dims);
                  MltConfig c = make_config(seed, 0, eps, large_step_prob, s1, s2, exchange_interval, combine,
                                            level_images, chains, bootstrap, adapt_rounds, pilot_round,
-                                           target_acceptance, extra_independent, metropolis_weight);
+                                           target_acceptance, extra_independent, metropolis_weight,
+                                           auto_split, split_generation);
                  new (self) PyToy{std::make_unique<ToyMetropolis>(target, c)};
              },
              nb::arg("grid"), nb::arg("extra_dims") = 0, nb::arg("seed") = 0, nb::arg("eps"),
@@ -274,7 +295,8 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
              nb::arg("exchange_interval") = 1, nb::arg("combine") = "mis", nb::arg("level_images") = false,
              nb::arg("chains") = 256, nb::arg("bootstrap") = 0, nb::arg("adapt_rounds") = 0,
              nb::arg("pilot_round") = 8, nb::arg("target_acceptance") = 0.0,
-             nb::arg("extra_independent") = 0, nb::arg("metropolis_weight") = 1.0)
+             nb::arg("extra_independent") = 0, nb::arg("metropolis_weight") = 1.0,
+             nb::arg("auto_split") = false, nb::arg("split_generation") = 32)
         .def("bootstrap", [](PyToy& t) { return t.toy->bootstrap(); }, NoGil())
         .def("start_at",
              [](PyToy& t, In<float> x, double b) {

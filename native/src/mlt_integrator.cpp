@@ -14,7 +14,8 @@ int max_path_dims(const Scene& scene) {
 }  // namespace
 
 namespace {
-int slots_of(const ChainPopulation& p) { return p.num_chains() + p.extra_independent() * p.ladders(); }
+// Slots for the chains and for the most extra independent points there may be.
+int slots_of(const ChainPopulation& p) { return p.num_chains() + p.max_extra_independent() * p.ladders(); }
 constexpr uint64_t kTagExtra = 0xe7a3ull;
 }  // namespace
 
@@ -33,7 +34,8 @@ MltIntegrator::MltIntegrator(const Scene& scene, const MltConfig& config, int nu
     config_seed_key_ = hash_key(config.seed, uint64_t(config.worker), kTagExtra);
     if (proposals > 0) {
         int64_t share = (proposals + num_workers - 1) / num_workers;
-        int64_t paths = population_.num_chains() + extras_;  // per generation
+        path_share_ = share;
+        int64_t paths = population_.num_chains() + population_.extra_independent() * population_.ladders();
         generation_budget_ = std::max<int64_t>(1, (share + paths - 1) / paths);
     }
 }
@@ -113,17 +115,22 @@ int MltIntegrator::begin_generation() {
         tile_[c] = (y / kTile) * tiles_x + x / kTile;  // kTile is a power of two: shifts
         ++tile_start_[size_t(tile_[c]) + 1];
     }
+    int active = population_.extra_independent() * population_.ladders();  // <= extras_
     for (int e = 0; e < extras_; ++e) {
-        int slot = n + e, x, y;
-        camera_[slot] = begin_extra(slot);
-        x = camera_[slot].pixel % cam.width;
-        y = camera_[slot].pixel / cam.width;
-        tile_[slot] = (y / kTile) * tiles_x + x / kTile;
+        int slot = n + e;
+        tile_[slot] = 0;  // a slot kept for the automatic split, idle this generation
+        if (e < active) {
+            camera_[slot] = begin_extra(slot);
+            int x = camera_[slot].pixel % cam.width, y = camera_[slot].pixel / cam.width;
+            tile_[slot] = (y / kTile) * tiles_x + x / kTile;
+        }
         ++tile_start_[size_t(tile_[slot]) + 1];
     }
     for (int t = 0; t < tiles; ++t) tile_start_[t + 1] += tile_start_[t];
     for (int c = 0; c < n + extras_; ++c) order_[tile_start_[tile_[c]]++] = c;  // stable counting sort
-    std::fill(ready_.begin(), ready_.end(), uint8_t(1));
+    std::fill(ready_.begin(), ready_.end(), uint8_t(0));
+    std::fill(ready_.begin(), ready_.begin() + n + active, uint8_t(1));
+    paths_started_ += n + active;
     return wavefront_.start(order_.data());
 }
 
@@ -143,13 +150,22 @@ int MltIntegrator::advance() {
             }
             phase_ = Phase::Chains;
             return begin_generation();
-        case Phase::Chains:
+        case Phase::Chains: {
+            int extra = population_.extra_independent();
             population_.step();
+            if (population_.extra_independent() != extra && generation_budget_ > 0) {
+                // The automatic split changed the paths per generation: the rest of this
+                // worker's path budget is spread over generations of the new size.
+                int64_t paths = population_.num_chains() + population_.extra_independent() * population_.ladders();
+                int64_t left = std::max<int64_t>(0, path_share_ - paths_started_);
+                generation_budget_ = population_.generations() + (left + paths - 1) / paths;
+            }
             if (stopping() || (generation_budget_ > 0 && population_.generations() >= generation_budget_)) {
                 phase_ = Phase::Done;
                 return 0;
             }
             return begin_generation();
+        }
         case Phase::Done:
             break;
     }

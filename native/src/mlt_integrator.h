@@ -74,6 +74,7 @@ class MltIntegrator final : public PathSource {
     ChainPopulation population_;
     Phase phase_ = Phase::Bootstrap;
     int64_t generation_budget_ = -1;  // -1: unlimited
+    int64_t path_share_ = 0, paths_started_ = 0;  // this worker's path budget, and its chains' paths so far
     int64_t next_boot_ = 0;
     // The independent level's stratified film positions: sample n of this worker goes to
     // pixel (offset + n) mod pixels, the offset uniform per worker (Cranley-Patterson), so

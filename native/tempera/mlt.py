@@ -193,7 +193,23 @@ def extra_independent(settings, levels: int) -> int:
     return max(0, int(round(n_top)) - 1)
 
 
+# The automatic split may give the independent level up to this share of the paths
+# (budget_split.h: kMaxShare), so the integrator keeps slots for that many extra points.
+AUTO_SPLIT_MAX_SHARE = 0.9
+
+
+def auto_split(settings, eps) -> bool:
+    """The automatic split applies to a ladder whose top level is the independent one."""
+    return bool(settings.auto_split and len(eps) > 1 and np.isinf(eps[-1]))
+
+
 def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
+    automatic = auto_split(settings, eps)
+    if automatic:
+        share = AUTO_SPLIT_MAX_SHARE
+        extra = max(0, int(round(share * (len(eps) - 1) / (1 - share))) - 1)
+    else:
+        extra = extra_independent(settings, len(eps))
     return _core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
                                 proposals=proposals, eps=eps,
                                 large_step_prob=settings.large_step_prob, s1=settings.s1,
@@ -203,8 +219,9 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 adapt_rounds=settings.adapt_rounds,
                                 pilot_round=pilot_round(settings, proposals, num_workers),
                                 target_acceptance=settings.target_acceptance,
-                                extra_independent=extra_independent(settings, len(eps)),
-                                metropolis_weight=settings.metropolis_weight)
+                                extra_independent=extra,
+                                metropolis_weight=settings.metropolis_weight,
+                                auto_split=automatic)
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
@@ -387,6 +404,12 @@ def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
         "tempered_restarts": total("tempered_restarts"),
         "round_trips_per_second": total("round_trips") / elapsed,
         "extra_independent_samples": total("extra_independent_samples"),
+        # The automatic split's choice (None before it is made or without it): the
+        # independent level's share of the paths and each level's balance-heuristic weight.
+        "independent_share": (None if not np.isfinite(sh := float(np.mean([p["independent_share"] for p in per])))
+                              else sh),
+        "mis_weights": [float(np.mean([p["mis_weights"][k] for p in per])) if per[0]["mis_weights"] else 1.0
+                        for k in range(K)],
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }

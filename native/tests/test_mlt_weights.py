@@ -101,3 +101,75 @@ def test_a_weighted_render_matches_the_path_tracer(plane, plane_reference):
         assert np.isfinite(img).all() and (img >= 0).all()
         runs.append(img)
     assert_matches(runs, *plane_reference, z_mean_sq=3.0)
+
+
+# -- the automatic split (budget_split.h) ------------------------------------------------
+
+def test_the_split_rule_favours_the_path_tracer_where_its_paths_are_even():
+    # 64 tiles of even light (I uniform in [0.5, 1.5]: cv2 = 1/12 / 1 = 0.083): the path
+    # tracer's paths beat chains worth phi = 0.3 of theirs, so the rule goes to its most.
+    n = np.full(64, 1000.0)
+    m = np.full(64, 1.0)
+    q = m * m * (1 + 1 / 12)
+    share, extra = _core.budget_split(m * n, q * n, n, 0.3, 1.0, 4, 26)
+    assert share == pytest.approx(0.9) and extra == 26
+    # Rare bright paths (one in 200 carries the tile: cv2 ~ 200) and well-mixing chains:
+    # the equal split, no extra points.
+    q_rare = m * m * 200.0
+    share, extra = _core.budget_split(m * n, q_rare * n, n, 0.5, 1.0, 4, 26)
+    assert share == pytest.approx(0.25) and extra == 0
+    # Both kinds of tile: in between.
+    half = np.where(np.arange(64) < 60, q, q_rare)  # 60 even tiles, 4 with rare paths
+    share, extra = _core.budget_split(m * n, half * n, n, 0.3, 1.0, 4, 26)
+    assert 0.25 < share < 0.9 and 0 < extra < 26
+    # Near-black tiles (a thousandth of the mean, cv2 = 2000: neither method finds their
+    # light) weigh as little as they count in a relative error with a floor at the mean:
+    # beside tiles of rare bright paths they leave the split at the chains'.
+    m2 = np.where(np.arange(64) < 60, 1.0, 0.001)
+    q2 = m2 * m2 * np.where(np.arange(64) < 60, 200.0, 2000.0)
+    b2 = float(m2.mean())
+    assert _core.budget_split(m2 * n, q2 * n, n, 0.3, b2, 4, 26) == (0.25, 0)
+    # Black or unseen tiles weigh nothing; none at all: the equal split.
+    assert _core.budget_split(np.zeros(4), np.zeros(4), np.full(4, 100.0), 0.3, 1.0, 4, 26) == (0.25, 0)
+    assert _core.budget_split(m[:4], q[:4], np.full(4, 2.0), 0.3, 1.0, 4, 26) == (0.25, 0)
+
+
+@pytest.mark.parametrize("grid_name", ["connected", "gappy"])
+def test_the_automatic_split_keeps_the_toy_unbiased(grid_name):
+    grid = connected_grid() if grid_name == "connected" else gappy_grid()
+    totals, shares = [], []
+    for seed in range(10):
+        toy = _core.ToyMetropolis(grid, seed=seed, chains=256, s2=0.1, extra_dims=2,
+                                  eps=np.array([0.0, 1.0, 4.0, INF]), extra_independent=26,
+                                  auto_split=True, split_generation=16, level_images=True)
+        assert toy.bootstrap()
+        toy.run(300)
+        est = column_integrals(toy)
+        assert np.isfinite(est).all() and (est >= 0).all()
+        totals.append(est.sum())
+        s = toy.stats()
+        assert 0.25 <= s["independent_share"] <= 0.9
+        assert s["extra_independent_samples"] > 0 or s["independent_share"] == 0.25
+        assert all(0.02 <= w <= 1.0 for w in s["mis_weights"][:3]) and s["mis_weights"][3] == 1.0
+        shares.append(s["independent_share"])
+    mean, err = mean_and_error(totals)
+    assert abs(mean - grid.mean()) < 5 * err, (mean, err, grid.mean(), shares)
+
+
+def test_the_automatic_split_needs_an_independent_top():
+    with pytest.raises(ValueError, match="independent top"):
+        _core.ToyMetropolis(connected_grid(), eps=np.array([0.0, 1.0]), auto_split=True)
+
+
+def test_an_automatic_split_render_matches_the_path_tracer_within_its_budget(plane, plane_reference):
+    runs = []
+    for seed in range(6):
+        img, s, _ = render(plane, algorithm="remlt", levels=4, independent_level=True,
+                           auto_split=True, seed=seed, spp=128)
+        assert np.isfinite(img).all() and (img >= 0).all()
+        # The budget holds after the split, to within one generation of the new size.
+        generation = (4096 + 26 * 1024) / (img.shape[0] * img.shape[1])
+        assert 128 * 0.95 <= s["spp"] <= 128 + generation
+        assert s["independent_share"] is not None
+        runs.append(img)
+    assert_matches(runs, *plane_reference, z_mean_sq=3.0)
