@@ -405,6 +405,9 @@ def metropolis_summary(stats) -> str:
             f"{stats['mutations_per_second'] / 1e6:.2f} M mutations/s; acceptance per level "
             f"[{levels}]; swap acceptance per pair [{swaps}]; effective samples per level "
             f"[{ess_text}]; barrier {stats.get('barrier', 0):.2f}, {stats.get('tempered_restarts', 0)} restarts, {stats.get('round_trips_per_second', 0):.0f} round trips/s"
+            + (f"; automatic split: independent share {share:.2f}, weights per level "
+               f"[{' '.join(f'{w:.2f}' for w in stats.get('mis_weights', []))}]"
+               if (share := stats.get("independent_share")) is not None else "")
             + (f"; {stats['message']}" if stats.get("message") else ""))
 
 

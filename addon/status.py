@@ -28,6 +28,8 @@ def status_line(stats: dict, progress: float, spp_budget=None) -> str:
         parts.append(f"{float(stats.get('round_trips_per_second', 0.0)):.1f} round trips/s")
     if stats.get("independent_level"):  # exchanges from it are tempered restarts
         parts.append(f"{int(stats['tempered_restarts'])} restarts")
+    if stats.get("independent_share") is not None:  # the automatic split's choice
+        parts.append(f"Independent share {100 * float(stats['independent_share']):.0f}%")
     if stats.get("message"):
         parts.append(str(stats["message"]))
     return " | ".join(parts)

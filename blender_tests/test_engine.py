@@ -325,6 +325,10 @@ def test_status_line_shows_the_metropolis_rates_once_they_exist():
                        "independent_level": True}, 0.5)
     assert "250.0 k mutations/s" in mlt and "Acceptance 45/61%" in mlt and "Swaps 30%" in mlt
     assert "Barrier 0.70" in mlt and "12.5 round trips/s" in mlt and "41 restarts" in mlt
+    assert "Independent share" not in mlt  # no automatic split: nothing to show
+    split = status_line({"algorithm": "remlt", "independent_level": True, "tempered_restarts": 3,
+                         "independent_share": 0.9}, 0.5)
+    assert "Independent share 90%" in split
     # A real REMLT render's statistics carry every key the line reads.
     import sys
     sys.path.append(str(Path(__file__).resolve().parents[1] / "native" / "tests"))
