@@ -111,6 +111,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=5.0)
     p.add_argument("--seeds", type=int, default=8)
+    p.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--scenes", nargs="+", default=list(SCENES))
     p.add_argument("--configs", nargs="+", default=list(CONFIGS))
@@ -121,7 +122,7 @@ def main() -> None:
     results = []
     for name in args.scenes:
         data, ref, ref_var = load(name, args.external_root)
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             for config in args.configs:
                 algorithm, overrides = CONFIGS[config]
                 if args.cpu:

@@ -245,6 +245,7 @@ void ChainPopulation::start_at_point(const float* x, int dims, const PathValue& 
 
 void ChainPopulation::splat(int level, const PathValue& v, double weight) {
     if (!(weight > 0.0) || !(v.I > 0.0)) return;  // nothing to add, or a guarded value
+    weight *= step_weight_;
     if (config_.combine == Combine::Mis || K_ == 1) {  // one level: the same estimator
         double d = mixture_.mixture_density(v.I), beta = mis_weight_[level] * weight;
         film_.add(v.at, v.radiance, beta / d, beta * mixture_.mixture_density_db(v.I) / (d * d));
@@ -348,6 +349,7 @@ void ChainPopulation::step_ladder(int l) {
     for (int k = 0; k < K_; ++k) step_chain(at[k]);
     int64_t t = ++ladder_steps_[l];
     ++total_steps_;
+    weighted_steps_ += step_weight_;
     int interval = config_.exchange_interval;
     if (K_ > 1 && interval > 0 && t % interval == 0) {
         int parity = int((t / interval) & 1);
@@ -374,6 +376,7 @@ void ChainPopulation::clear_estimates() {
     round_trips_ = 0;
     extra_samples_ = 0;
     total_steps_ = 0;
+    weighted_steps_ = 0;
     // ladder_steps_ keeps counting: it only schedules the exchanges' parity.
 }
 
@@ -482,6 +485,10 @@ void ChainPopulation::choose_split() {
                                             config_.extra_independent);
     split_share_ = split.share;
     active_extra_ = split.extra;
+    // The steps from here on carry (K + extra) / K times the paths of the ones before: they
+    // count that much in the image (each step's estimate is unbiased, so any fixed weights
+    // are; these are in proportion to the paths behind each).
+    step_weight_ = double(K_ + active_extra_) / K_;
     for (int k = 0; k < K_; ++k) mis_weight_[k] = independent_[k] ? 1.0 : phi[k];
     set_levels(mixture_.b());
     std::vector<double>().swap(tile_sum_);

@@ -185,7 +185,10 @@ class ChainPopulation {
     // the pilot's included.
     int64_t generations() const { return total_steps_ / ladders_ + pilot_generations_; }
     // Steps recorded at each level: the normalisation of the film's sums.
-    double steps_per_level() const { return double(total_steps_); }
+    // With the automatic split, a step after it carries (K + extra) / K times the paths of
+    // one before, and counts that much: every splat is weighted by its step's weight, and
+    // this is their sum (the plain step count without the split).
+    double steps_per_level() const { return weighted_steps_; }
     double b() const { return mixture_.b(); }  // the bootstrap's, which the films use
     // Every uniform sample of I so far (the bootstrap's and the large-step proposals'):
     // their count, sum and sum of squares, for a better b.
@@ -253,6 +256,7 @@ class ChainPopulation {
     int active_extra_ = 0;
     bool split_pending_ = false;
     double split_share_ = std::nan("");
+    double step_weight_ = 1.0, weighted_steps_ = 0.0;
     uint64_t chain_key(int c) const;
 
     MltConfig config_;
