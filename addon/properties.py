@@ -111,7 +111,7 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "tracer's strengths (even noise, no bright spots); less leaves more "
                     "paths to the Metropolis levels for hard light")
     auto_split: BoolProperty(
-        name="Automatic Split", default=False,
+        name="Automatic Split", default=True,
         description="REMLT with an independent top level: after a few generations, the render "
                     "chooses how many of its paths the independent level draws (up to 90%) and "
                     "how much each Metropolis level's samples count, from how unevenly the path "

@@ -41,7 +41,9 @@ EXTERNAL = {"veach-mis": ("shared/scenes/veach-mis/veach-mis.blend",
 CONFIGS = {
     "pt": ("pt", {}),
     "pssmlt": ("pssmlt", {}),
-    "remlt": ("remlt", {}),                                        # eps = b (0, 1, 4, 16)
+    "remlt": ("remlt", {}),                                        # the defaults
+    "remlt-equal": ("remlt", {"auto_split": False}),               # one path per level per step
+    "remlt-geo": ("remlt", {"independent_level": False, "auto_split": False}),  # eps = b (0, 1, 4, 16)
     "remlt-ind": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf)}),
     "remlt-ind2": ("remlt", {"levels": 2, "eps": (math.inf,)}),
     "remlt-ind-adapt": ("remlt", {"levels": 4, "eps": (1.0, 4.0, math.inf), "adapt_rounds": 4}),

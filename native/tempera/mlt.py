@@ -25,6 +25,12 @@ bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
   are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
   the independent level takes one path per ladder step (independent_share = 0: shares of
   0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
+- the automatic split (auto_split = True, budget_split.h): after 32 generations the render
+  chooses the independent level's share (0.25 .. 0.9) and weighs each Metropolis level's
+  samples by its effective-sample fraction. At 5 CPU seconds (6-8 seeds) it rendered
+  cornell_area 2.2x and veach-mis 1.4x better than the equal split and tied it on caustic
+  and indirect_door, where it keeps the equal split. It overrides independent_share and
+  metropolis_weight (1: the plain balance heuristic), which apply with auto_split off.
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.

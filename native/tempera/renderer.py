@@ -70,7 +70,7 @@ class RenderSettings:
     adapt_rounds: int = 0           # remlt: pilot rounds that place the levels (mlt.py)
     target_acceptance: float = 0.0  # with a pilot: per-level step sizes toward it; 0: off
     metropolis_weight: float = 1.0  # remlt: a Metropolis sample's MIS weight vs an independent one
-    auto_split: bool = False        # remlt: the independent share and weights from the render (mlt.py)
+    auto_split: bool = True         # remlt: the independent share and weights from the render (mlt.py)
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
