@@ -84,6 +84,23 @@ def load(name: str, external_root: Path):
     return data, mean, var
 
 
+def bright_spots(image, ref, ref_var, z: float = 4.0) -> int:
+    """Bright spots whose threshold allows for the reference's own noise: a pixel counts when
+    its luminance exceeds the reference's by more than the usual bright-spot margin
+    (tempera.metrics.bright_spot_mask: Y_r + a tenth of the image mean) and by more than z
+    of the reference's per-pixel standard deviations, so that a noisy reference pixel (a
+    caustic's halo in a finite Cycles render) is not counted as the render's error."""
+    from tempera.metrics import bright_spot_mask, luminance
+    mask = bright_spot_mask(image, ref)
+    if ref_var is not None:
+        w = np.array([0.2126, 0.7152, 0.0722])
+        # The channels' errors move together (one path carries all three): their standard
+        # deviations add, the bound for fully correlated errors.
+        sd = (np.sqrt(np.maximum(np.asarray(ref_var, np.float64), 0.0)) * w).sum(-1)
+        mask &= luminance(image) - luminance(ref) > z * sd
+    return int(mask.sum())
+
+
 def render_cpu(data, algorithm: str, cpu_seconds: float, seed: int, threads: int,
                overrides: dict) -> RenderOutput:
     """A render stopped after cpu_seconds of this process's CPU time (a wall-clock cap of
@@ -133,6 +150,7 @@ def main() -> None:
                     out = render_tempera(data, algorithm, args.seconds, seed, args.threads, dict(overrides))
                 err = relative_mse(out.image, ref, reference_variance=ref_var)
                 row = {"scene": name, "config": config, "seed": seed, "relmse": err,
+                       "bright_spots": bright_spots(out.image, ref, ref_var),
                        "wall": out.wall, "cpu": out.cpu,
                        "mean_ratio": float(out.image.mean() / ref.mean()),
                        **{k: out.stats.get(k) for k in ("spp", "acceptance", "swap_acceptance") + EXTRA_STATS}}
