@@ -116,7 +116,7 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "chooses how many of its paths the independent level draws (up to 90%) and "
                     "how much each Metropolis level's samples count, from how unevenly the path "
                     "tracer's paths carry the light in each part of the image and how correlated "
-                    "the chains are. Overrides Independent Share and Metropolis Weight")
+                    "the chains are. Setting Independent Share or Metropolis Weight fixes the split instead")
     metropolis_weight: FloatProperty(
         name="Metropolis Weight", default=1.0, min=0.001, max=1000.0, soft_min=0.01, soft_max=1.0,
         description="REMLT with an independent top level: how many independent paths one "

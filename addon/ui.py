@@ -96,10 +96,8 @@ class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
             col.prop(props, "eps_ratio")
             col.prop(props, "independent_level")
             col.prop(props, "auto_split")
-            sub = col.column(align=True)
-            sub.active = not props.auto_split
-            sub.prop(props, "independent_share")
-            sub.prop(props, "metropolis_weight")
+            col.prop(props, "independent_share")
+            col.prop(props, "metropolis_weight")
             col.prop(props, "exchange_interval")
             col = layout.column(align=True)
             col.prop(props, "adapt_rounds")

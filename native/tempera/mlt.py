@@ -27,10 +27,10 @@ bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
   0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
 - the automatic split (auto_split = True, budget_split.h): after 32 generations the render
   chooses the independent level's share (0.25 .. 0.9) and weighs each Metropolis level's
-  samples by its effective-sample fraction. At 5 CPU seconds (6-8 seeds) it rendered
+  samples by its effective-sample fraction. At 5 CPU seconds (6-12 seeds) it rendered
   cornell_area 2.2x and veach-mis 1.4x better than the equal split and tied it on caustic
-  and indirect_door, where it keeps the equal split. It overrides independent_share and
-  metropolis_weight (1: the plain balance heuristic), which apply with auto_split off.
+  and indirect_door. An explicit independent_share or metropolis_weight (1: the plain
+  balance heuristic) fixes the split instead.
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.
@@ -202,11 +202,17 @@ def extra_independent(settings, levels: int) -> int:
 # The automatic split may give the independent level up to this share of the paths
 # (budget_split.h: kMaxShare), so the integrator keeps slots for that many extra points.
 AUTO_SPLIT_MAX_SHARE = 0.9
+# Generations at the equal split before the automatic split decides (its statistics: the
+# chains' autocorrelation over 16-step batches needs 32).
+SPLIT_GENERATION = 32
 
 
 def auto_split(settings, eps) -> bool:
-    """The automatic split applies to a ladder whose top level is the independent one."""
-    return bool(settings.auto_split and len(eps) > 1 and np.isinf(eps[-1]))
+    """The automatic split applies to a ladder whose top level is the independent one, unless
+    the settings fix the split themselves: an explicit independent_share or metropolis_weight
+    wins over it (so that neither is ignored)."""
+    fixed = settings.independent_share > 0 or settings.metropolis_weight != 1.0
+    return bool(settings.auto_split and not fixed and len(eps) > 1 and np.isinf(eps[-1]))
 
 
 def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
@@ -227,7 +233,7 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 target_acceptance=settings.target_acceptance,
                                 extra_independent=extra,
                                 metropolis_weight=settings.metropolis_weight,
-                                auto_split=automatic)
+                                auto_split=automatic, split_generation=SPLIT_GENERATION)
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:

@@ -25,9 +25,10 @@ def plane():
 
 def settings(algorithm, spp, **extra):
     # No pilot: its length follows the sample budget, so renders with different budgets
-    # would not trace the same chains.
+    # would not trace the same chains. No automatic split: it changes the paths per
+    # generation, which spp_for_generations counts as the chains.
     return RenderSettings(algorithm=algorithm, spp=spp, threads=1, seed=5, chains=CHAINS,
-                          bootstrap=BOOTSTRAP, adapt_rounds=0, **extra)
+                          bootstrap=BOOTSTRAP, adapt_rounds=0, auto_split=False, **extra)
 
 
 def spp_for_generations(plane, g):

@@ -208,7 +208,7 @@ def test_an_independent_share_renders_the_path_tracers_image(plane, plane_refere
     runs = []
     for seed in range(6):
         img, s, _ = render(plane, algorithm="remlt", levels=4, independent_level=True,
-                           independent_share=0.75, seed=seed, spp=128)
+                           independent_share=0.75, auto_split=False, seed=seed, spp=128)
         assert s["spp"] == pytest.approx(128, rel=0.05)  # the extra paths count in the budget
         runs.append(img)
     assert_matches(runs, *plane_reference, z_mean_sq=3.0)
@@ -219,7 +219,7 @@ def test_an_independent_share_renders_the_path_tracers_image(plane, plane_refere
 @pytest.mark.parametrize("settings", [
     dict(levels=32, eps_ratio=2.0, independent_level=True, adapt_rounds=3, chains=32 * 8),
     dict(levels=4, independent_level=True, large_step_prob=0.0, adapt_rounds=2, target_acceptance=0.4),
-    dict(levels=4, independent_level=True, large_step_prob=1.0, independent_share=0.9),
+    dict(levels=4, independent_level=True, large_step_prob=1.0, independent_share=0.9, auto_split=False),
     dict(levels=2, eps=(INF,), exchange_interval=0),
     dict(levels=1, independent_level=True),
 ], ids=["K32-adapt", "large0-steps", "large1-share", "no-exchange", "alone"])
@@ -236,7 +236,7 @@ def test_the_new_settings_at_their_extremes_are_finite_and_unbiased(settings, pl
 
 
 @pytest.mark.parametrize("settings", [dict(levels=1, independent_level=True),
-                                      dict(levels=4, independent_level=True, independent_share=0.5,
+                                      dict(levels=4, independent_level=True, independent_share=0.5, auto_split=False,
                                            adapt_rounds=3, spp=2048)], ids=["alone", "share-adapt"])
 def test_a_black_scene_stays_black_and_finite(settings):
     img, s, r = render(S.black(), algorithm="remlt", **settings)

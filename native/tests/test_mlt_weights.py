@@ -173,3 +173,14 @@ def test_an_automatic_split_render_matches_the_path_tracer_within_its_budget(pla
         assert s["independent_share"] is not None
         runs.append(img)
     assert_matches(runs, *plane_reference, z_mean_sq=3.0)
+
+
+def test_an_explicit_share_or_weight_fixes_the_split(plane):
+    # The automatic split is the default, and a setting the user gave is not ignored.
+    _, auto, _ = render(plane, algorithm="remlt", seed=0, spp=64, chains=256)  # > 32 generations
+    assert auto["independent_share"] is not None
+    _, fixed, _ = render(plane, algorithm="remlt", seed=0, spp=32, independent_share=0.5)
+    assert fixed["independent_share"] is None and fixed["extra_independent_samples"] > 0
+    _, weighted, _ = render(plane, algorithm="remlt", seed=0, spp=32, metropolis_weight=0.3)
+    assert weighted["independent_share"] is None
+    assert weighted["mis_weights"] == pytest.approx([0.3, 0.3, 0.3, 1.0])
