@@ -25,6 +25,12 @@ bench/ladder_compare.py; docs/BENCHMARKS.md has the numbers):
   are not adapted (target_acceptance = 0: a target of 0.5 lost on 3 of 5 scenes);
   the independent level takes one path per ladder step (independent_share = 0: shares of
   0.5 and 0.75 lost on 3 of 3 scenes at 5 s).
+- the automatic split (auto_split = True, budget_split.h): after 32 generations the render
+  chooses the independent level's share (0.25 .. 0.9) and weighs each Metropolis level's
+  samples by its effective-sample fraction. At 5 CPU seconds (6-12 seeds) it rendered
+  cornell_area 2.2x and veach-mis 1.4x better than the equal split and tied it on caustic
+  and indirect_door. An explicit independent_share or metropolis_weight (1: the plain
+  balance heuristic) fixes the split instead.
 - exchange every generation (it traces no rays), alternating even and odd pairs.
 - large steps with probability 0.3 (Kelemen's and pbrt's usual value); s1 = 1/1024, s2 = 1/64.
 - 4096 chains per worker, so that a generation's first batches hold thousands of rays.
@@ -105,6 +111,8 @@ def validate(settings) -> None:
         raise SceneError(f"adapt rounds must lie in 0..{MAX_ADAPT_ROUNDS}, got {s.adapt_rounds}")
     if not (0.0 <= s.target_acceptance < 1.0):
         raise SceneError(f"target acceptance must lie in [0, 1), got {s.target_acceptance}")
+    if not (0.0 < s.metropolis_weight <= 1e6 and np.isfinite(s.metropolis_weight)):
+        raise SceneError(f"Metropolis weight must be positive and finite, got {s.metropolis_weight}")
     if not (0.0 <= s.independent_share < 1.0):
         raise SceneError(f"independent share must lie in [0, 1), got {s.independent_share}")
     if s.algorithm in MLT_ALGORITHMS:
@@ -194,7 +202,29 @@ def extra_independent(settings, levels: int) -> int:
     return max(0, int(round(n_top)) - 1)
 
 
+# The automatic split may give the independent level up to this share of the paths
+# (budget_split.h: kMaxShare), so the integrator keeps slots for that many extra points.
+AUTO_SPLIT_MAX_SHARE = 0.9
+# Generations at the equal split before the automatic split decides (its statistics: the
+# chains' autocorrelation over 16-step batches needs 32).
+SPLIT_GENERATION = 32
+
+
+def auto_split(settings, eps) -> bool:
+    """The automatic split applies to a ladder whose top level is the independent one, unless
+    the settings fix the split themselves: an explicit independent_share or metropolis_weight
+    wins over it (so that neither is ignored)."""
+    fixed = settings.independent_share > 0 or settings.metropolis_weight != 1.0
+    return bool(settings.auto_split and not fixed and len(eps) > 1 and np.isinf(eps[-1]))
+
+
 def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
+    automatic = auto_split(settings, eps)
+    if automatic:
+        share = AUTO_SPLIT_MAX_SHARE
+        extra = max(0, int(round(share * (len(eps) - 1) / (1 - share))) - 1)
+    else:
+        extra = extra_independent(settings, len(eps))
     return _core.MltIntegrator(core_scene, seed=settings.seed, worker=w, num_workers=num_workers,
                                 proposals=proposals, eps=eps,
                                 large_step_prob=settings.large_step_prob, s1=settings.s1,
@@ -204,7 +234,9 @@ def _make_worker(core_scene, settings, w, num_workers, proposals, eps, n_boot):
                                 adapt_rounds=settings.adapt_rounds,
                                 pilot_round=pilot_round(settings, proposals, num_workers),
                                 target_acceptance=settings.target_acceptance,
-                                extra_independent=extra_independent(settings, len(eps)))
+                                extra_independent=extra,
+                                metropolis_weight=settings.metropolis_weight,
+                                auto_split=automatic, split_generation=SPLIT_GENERATION)
 
 
 def pooled_b(per_stats) -> tuple[float, float, int]:
@@ -387,6 +419,12 @@ def stats(workers, elapsed: float, s2: float = 1.0 / 64.0) -> dict:
         "tempered_restarts": total("tempered_restarts"),
         "round_trips_per_second": total("round_trips") / elapsed,
         "extra_independent_samples": total("extra_independent_samples"),
+        # The automatic split's choice (None before it is made or without it): the
+        # independent level's share of the paths and each level's balance-heuristic weight.
+        "independent_share": (None if not np.isfinite(sh := float(np.mean([p["independent_share"] for p in per])))
+                              else sh),
+        "mis_weights": [float(np.mean([p["mis_weights"][k] for p in per])) if per[0]["mis_weights"] else 1.0
+                        for k in range(K)],
         "bootstrap_rejected": total("bootstrap_rejected"),
         "message": "; ".join(messages),
     }
