@@ -101,7 +101,7 @@ def parse_args(argv, scene_from_blender: bool):
                "2 bad options or input file, 130 interrupted (the partial image is written).")
     if not scene_from_blender:
         p.add_argument("scene", help="the .blend file to render")
-    p.add_argument("--algorithm", choices=["pt", "pssmlt", "remlt"])
+    p.add_argument("--algorithm", choices=["pt", "bdpt", "pssmlt", "remlt"])
     budget = p.add_mutually_exclusive_group()
     budget.add_argument("--time", type=number(0, limits.MAX_TIME, low_open=True),
                         metavar="SECONDS", help="time budget")
@@ -119,6 +119,13 @@ def parse_args(argv, scene_from_blender: bool):
                         "Cycles' sample for sample)")
     p.add_argument("--output", action="append", metavar="PATH",
                    help=".exr (float32 RGBA) or .png (8-bit, the scene's colour management); may be repeated")
+    bidir = p.add_argument_group("Bidirectional path tracing (bdpt)")
+    bidir.add_argument("--mis", choices=["power", "balance"],
+                       help="the heuristic that weights the connection strategies (default power)")
+    bidir.add_argument("--write-strategies", metavar="PATH",
+                       help="also write each strategy's own image (paths of up to 5 segments), "
+                            "PATH with _s<s>_t<t> before the extension (.exr, or .png through "
+                            "the display transform); they sum to the image's paths of that length")
     mlt = p.add_argument_group("Metropolis (pssmlt, remlt)")
     mlt.add_argument("--levels", type=integer(1, limits.MAX_LEVELS), metavar="K",
                      help="remlt: levels on the ladder")
@@ -175,8 +182,9 @@ def check_option_values(args):
     for path in args.output or []:
         if os.path.splitext(path)[1].lower() not in (".exr", ".png"):
             raise Usage(f"--output {path}: the extension must be .exr or .png")
-    if args.write_levels and os.path.splitext(args.write_levels)[1].lower() not in ("", ".exr", ".png"):
-        raise Usage(f"--write-levels {args.write_levels}: the extension must be .exr or .png")
+    for option, path in (("--write-levels", args.write_levels), ("--write-strategies", args.write_strategies)):
+        if path and os.path.splitext(path)[1].lower() not in ("", ".exr", ".png"):
+            raise Usage(f"{option} {path}: the extension must be .exr or .png")
 
 
 def check_outputs(args):
@@ -188,6 +196,8 @@ def check_outputs(args):
     paths = [("--output", path) for path in args.output or []]
     if args.write_levels:
         paths.append(("--write-levels", args.write_levels))
+    if args.write_strategies:
+        paths.append(("--write-strategies", args.write_strategies))
     for option, path in paths:
         try:
             check_writable(path)
@@ -224,11 +234,13 @@ def overrides(args) -> dict:
              "eps": tuple(args.eps) if args.eps else None,
              "exchange_interval": args.exchange_interval, "large_step_prob": args.large_step,
              "s1": args.s1, "s2": args.s2, "combine": args.combine, "chains": args.chains,
-             "pixel_filter": args.pixel_filter,
+             "pixel_filter": args.pixel_filter, "mis": args.mis,
              "independent_level": args.independent_level, "independent_share": args.independent_share,
              "adapt_rounds": args.adapt_rounds, "target_acceptance": args.target_acceptance}
     if args.write_levels:
         given["level_images"] = True
+    if args.write_strategies:
+        given["strategy_images"] = True
     values = {k: v for k, v in given.items() if v is not None}
     if args.spp is not None or args.time is not None:  # replaces the scene's Stop After
         values.update(spp=args.spp, time=args.time)
@@ -355,7 +367,8 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     metadata["Software"] = "Tempera"
     if stats.get("message"):
         warn(stats["message"])
-    pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]
+    pngs = [p for p in (args.output or []) + [args.write_levels or "", args.write_strategies or ""]
+            if p.lower().endswith(".png")]
     view = display_view_or_fail(scene, blend_name) if pngs else None
     written = []
     try:
@@ -367,6 +380,8 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
             written.append(path)
         if args.write_levels:
             written += write_level_images(args.write_levels, renderer, metadata, view)
+        if args.write_strategies:
+            written += write_strategy_images(args.write_strategies, renderer, metadata, view)
     except OSError as e:
         fail(str(e))
     print(summary(blend_name, stats, export_seconds, snap))
@@ -416,22 +431,37 @@ def display_view_or_fail(scene, blend_name):
 
 
 def write_level_images(pattern, renderer, metadata, view) -> list:
-    from tempera.color_management import write_display_png
-    from tempera.image_io import write_exr
-
     levels = renderer.level_images()
     if levels is None:
         warn("--write-levels needs --algorithm pssmlt or remlt; no level images written")
         return []
     stem, ext = os.path.splitext(pattern)
+    return write_images([(f"{stem}_level{k}{ext or '.exr'}", image, {"tempera:level": k})
+                         for k, image in enumerate(levels)], metadata, view)
+
+
+def write_strategy_images(pattern, renderer, metadata, view) -> list:
+    strategies = renderer.strategy_images()
+    if strategies is None:
+        warn("--write-strategies needs --algorithm bdpt; no strategy images written")
+        return []
+    stem, ext = os.path.splitext(pattern)
+    return write_images([(f"{stem}_s{s}_t{t}{ext or '.exr'}", image, {"tempera:strategy": f"s={s} t={t}"})
+                         for (s, t), image in strategies.items()], metadata, view)
+
+
+def write_images(images, metadata, view) -> list:
+    """Writes (path, (H, W, 3) image, extra metadata) triples; returns the paths."""
+    from tempera.color_management import write_display_png
+    from tempera.image_io import write_exr
+
     written = []
-    for k, image in enumerate(levels):
+    for path, image, extra in images:
         rgba = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
-        path = f"{stem}_level{k}{ext or '.exr'}"
         if path.lower().endswith(".png"):
             write_display_png(path, rgba, view)
         else:
-            write_exr(path, rgba, {**metadata, "tempera:level": k})
+            write_exr(path, rgba, {**metadata, **extra})
         written.append(path)
     return written
 

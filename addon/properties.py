@@ -12,6 +12,11 @@ ALGORITHMS = [
      "Unidirectional path tracing with light sampling and MIS. The most samples per second, "
      "and noise that is even and uncorrelated; slow to clean up light that arrives through "
      "narrow paths (caustics, light through a gap)"),
+    ('BDPT', "Bidirectional",
+     "Bidirectional path tracing: a camera subpath and a light subpath per sample, joined "
+     "in every possible way and weighted by multiple importance sampling. Finds light "
+     "through gaps and caustics seen on diffuse surfaces that path tracing misses; fewer "
+     "samples per second"),
     ('PSSMLT', "PSSMLT",
      "Kelemen's Metropolis light transport in primary sample space. Each chain keeps a path "
      "and mutates it, so hard-to-find light is explored once found; the price is blotchy, "

@@ -5,7 +5,7 @@ swap rates per level, and for a ladder its barrier, round trips and tempered res
 appear as the core starts reporting them.
 """
 
-NAMES = {"pt": "Path Tracing", "pssmlt": "PSSMLT", "remlt": "REMLT"}
+NAMES = {"pt": "Path Tracing", "bdpt": "Bidirectional", "pssmlt": "PSSMLT", "remlt": "REMLT"}
 
 
 def status_line(stats: dict, progress: float, spp_budget=None) -> str:

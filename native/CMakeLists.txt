@@ -11,7 +11,8 @@ find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(nanobind CONFIG REQUIRED)
 
 file(GLOB TEMPERA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/procedural/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/procedural/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/bdpt/*.cpp)
 nanobind_add_module(_core NOMINSIZE ${TEMPERA_SOURCES})
 # -ffp-contract=off keeps results bit-identical between builds; no -ffast-math,
 # because the NaN/Inf guards must survive optimisation.

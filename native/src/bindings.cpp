@@ -8,7 +8,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "bdpt_bindings.h"
 #include "bsdf_bindings.h"
+#include "film_bindings.h"
 #include "material_bindings.h"
 #include "camera_bindings.h"
 #include "world_bindings.h"
@@ -127,24 +129,6 @@ struct PyPathTracer {
     Wavefront& wf() { return tracer->wavefront(); }
 };
 
-nb::ndarray<nb::numpy, float> rows3(float* p, int n) {
-    size_t shape[2] = {size_t(n), 3};
-    return nb::ndarray<nb::numpy, float>(p, 2, shape, nb::handle());
-}
-
-// A view of one of the film's arrays: (groups,)? (H, W) or the sample grid's (grid),
-// then (3,) for colour sums.
-nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, const Film& f,
-                                               bool grouped, bool colour, bool grid = false) {
-    size_t shape[4];
-    size_t nd = 0;
-    if (grouped) shape[nd++] = Film::kGroups;
-    shape[nd++] = size_t(grid ? f.grid_height() : f.height());
-    shape[nd++] = size_t(grid ? f.grid_width() : f.width());
-    if (colour) shape[nd++] = 3;
-    return nb::ndarray<nb::numpy, const double>(v.data(), nd, shape, nb::handle());
-}
-
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -192,7 +176,8 @@ NB_MODULE(_core, m) {
         .def_prop_ro("num_emissive_triangles",
                      [](const PyScene& s) { return int(s.scene.emitter_triangles.size()); });
 
-    nb::class_<PyPathTracer>(m, "PathTracer")
+    nb::class_<PyPathTracer> tracer(m, "PathTracer");
+    tracer
         .def(nb::init<nb::object, uint64_t, int, int, int64_t, int>(), nb::arg("scene"),
              nb::arg("seed"), nb::arg("worker"), nb::arg("num_workers"), nb::arg("spp"),
              nb::arg("capacity"))
@@ -219,35 +204,9 @@ NB_MODULE(_core, m) {
                          size_t shape[1] = {size_t(t.wf().capacity())};
                          return nb::ndarray<nb::numpy, float>(t.wf().shadow_tfar(), 1, shape, nb::handle());
                      },
-                     nb::rv_policy::reference_internal)
-        // The film's sums (film.h), views into the live film: per group, sum of w L and
-        // of w; samples per grid cell and group; the one-pixel filter's sum of L^2.
-        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, true, true); },
-                     nb::rv_policy::reference_internal)
-        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.weight_sum(), f, true, false); },
-                     nb::rv_policy::reference_internal)
-        .def_prop_ro("film_sum_sq", [](PyPathTracer& t) -> nb::object {
-                         Film& f = t.tracer->film();
-                         if (f.splats()) return nb::none();
-                         return nb::cast(film_view(f.sum_sq(), f, false, true), nb::rv_policy::reference_internal, nb::find(&t));
-                     })
-        .def_prop_ro("film_count", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.count(), f, true, false, true); },
-                     nb::rv_policy::reference_internal)
-        // (groups, H, W): each pixel's expected sum of weights, computed from the counts.
-        .def_prop_ro("film_expected_weight", [](PyPathTracer& t) {
-                         const Film& f = t.tracer->film();
-                         std::vector<double> d;
-                         {
-                             nb::gil_scoped_release release;
-                             d = f.expected_weight();
-                         }
-                         auto* owned = new std::vector<double>(std::move(d));
-                         nb::capsule del(owned, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
-                         size_t shape[3] = {Film::kGroups, size_t(f.height()), size_t(f.width())};
-                         return nb::ndarray<nb::numpy, double>(owned->data(), 3, shape, del);
-                     }, nb::rv_policy::move)
-        .def_prop_ro("film_splats", [](PyPathTracer& t) { return t.tracer->film().splats(); })
-        .def("stats", [](PyPathTracer& t) {
+                     nb::rv_policy::reference_internal);
+    bind_film_views(tracer, [](PyPathTracer& t) -> Film& { return t.tracer->film(); });
+    tracer.def("stats", [](PyPathTracer& t) {
             const WavefrontStats& s = t.wf().stats();
             nb::dict d;
             d["rays"] = s.rays;
@@ -260,4 +219,5 @@ NB_MODULE(_core, m) {
     bind_bsdf_probe(m);
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
     bind_textures(m);
+    bind_bdpt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
 }

@@ -155,6 +155,32 @@ bool Camera::generate(float fx, float fy, float lens_u, float lens_v, CameraRay&
     return std::isfinite(ray.direction.x) && std::isfinite(ray.origin.x);
 }
 
+float Camera::direction_density(const Vec3& dir) const {
+    float cos_t = -dot(dir, back);
+    if (!(cos_t > 0.f)) return 0.f;
+    float px_per_unit = float(width) / (2.f * half_width), py_per_unit = float(height) / (2.f * half_height);
+    return px_per_unit * py_per_unit / (cos_t * cos_t * cos_t);
+}
+
+bool Camera::project(const Vec3& p, CameraProjection& out) const {
+    Vec3 w = p - position;
+    Vec3 local(dot(w, right), dot(w, up), dot(w, back));
+    if (!(local.z < 0.f)) return false;
+    float px = local.x / -local.z, py = local.y / -local.z;
+    out.film_x = ((px - shift_x) / half_width + 1.f) * 0.5f * float(width);
+    out.film_y = (1.f - (py - shift_y) / half_height) * 0.5f * float(height);
+    float dist = length(w);
+    Vec3 dir = w / dist;
+    // As generate(): clipping along the ray scales by 1 / cos of the view axis.
+    float inv_cos = length(Vec3(px, py, -1.f));
+    float near = clip_start * inv_cos, far = clip_end * inv_cos;
+    if (!(dist > near && dist <= far)) return false;
+    out.origin = position + dir * near;
+    out.dist = dist - near;
+    out.importance = direction_density(dir);
+    return std::isfinite(out.film_x) && std::isfinite(out.film_y) && out.importance > 0.f;
+}
+
 void Camera::validate() const {
     auto fail = [](const std::string& what) { throw std::invalid_argument("camera: " + what); };
     if (width <= 0 || height <= 0) fail("the resolution is empty");

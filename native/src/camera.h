@@ -25,6 +25,17 @@ struct CameraRay {
     float t_max;             // clip_end, measured as Cycles does (along the ray)
 };
 
+// Where a world point appears to a pinhole perspective camera, for light tracing.
+struct CameraProjection {
+    float film_x, film_y;  // film position in pixels (as generate() takes them)
+    Vec3 origin;           // the camera ray's origin for that position (on the near plane)
+    float dist;            // from origin to the point
+    // The camera's importance towards the point, per pixel^2 of film and per steradian:
+    // the density of directions per unit film area, 1 / cos^3 times pixels per unit of
+    // the image plane squared.
+    float importance;
+};
+
 struct Camera {
     Vec3 position{0.f, 0.f, 0.f};
     Vec3 right{1.f, 0.f, 0.f}, up{0.f, 1.f, 0.f}, back{0.f, 0.f, 1.f};
@@ -52,6 +63,15 @@ struct Camera {
     // (lens_u, lens_v) in [0, 1)^2. False where the projection has no ray (outside a
     // fisheye's circle): such a sample sees black, as in Cycles.
     bool generate(float fx, float fy, float lens_u, float lens_v, CameraRay& ray) const;
+
+    // Whether a point can be connected to the camera (light tracing): a pinhole
+    // perspective camera; a lens or a panoramic projection has no such connection here.
+    bool connectable() const { return projection == Projection::Perspective && !has_lens(); }
+    // The film position that sees p, inside the clipping range and in front of the camera
+    // (film positions may lie outside the image); false otherwise. connectable() only.
+    bool project(const Vec3& p, CameraProjection& out) const;
+    // The density of the camera ray direction dir per pixel^2 of film (project's importance).
+    float direction_density(const Vec3& dir) const;
 
     // Throws std::invalid_argument naming the field at fault.
     void validate() const;

@@ -24,6 +24,8 @@ class PathTracer final : public PathSource {
     Film& film() { return film_; }
     void stop() { stopping_.store(true, std::memory_order_relaxed); }
     uint64_t rejected() const { return rejected_; }
+    // The film group (film.h) of the sample a slot is tracing.
+    int group(int slot) const { return group_[slot]; }
 
     bool start_path(int slot, CameraSample& sample) override;
     float sample(int slot, int dim) override { (void)dim; return rngs_[slot].uniform(); }

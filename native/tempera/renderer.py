@@ -20,8 +20,9 @@ from .image_io import finite_float32
 from .native_scene import NativeScene
 from .scene_data import SceneData, SceneError
 
-ALGORITHMS = ("pt", "pssmlt", "remlt")
-AVAILABLE_ALGORITHMS = ("pt", "pssmlt", "remlt")
+ALGORITHMS = ("pt", "bdpt", "pssmlt", "remlt")
+AVAILABLE_ALGORITHMS = ("pt", "bdpt", "pssmlt", "remlt")
+MIS_HEURISTICS = ("power", "balance")
 PIXEL_FILTERS = ("splat", "importance")
 
 # What settings may ask for. Past these a render cannot be useful on any machine, and the
@@ -51,6 +52,13 @@ class RenderSettings:
     # 'splat': each sample adds into every pixel of its filter footprint (lower noise);
     # 'importance': Cycles' importance-sampled filter, one pixel per sample (its noise).
     pixel_filter: str = "splat"
+    # Bidirectional path tracing (bdpt): the heuristic that weights its strategies, and
+    # whether to keep each strategy's own image (Renderer.strategy_images()).
+    mis: str = "power"
+    strategy_images: bool = False
+    # Tests: 'light_tracing' or 'camera_hits' keeps one family of strategies at weight 1
+    # (each is unbiased alone where it can carry all the light); 'mis' renders.
+    bdpt_strategies: str = "mis"
     # Metropolis (pssmlt, remlt); see tempera/mlt.py for the defaults' reasons.
     # For them, spp counts paths per pixel: the bootstrap's and the proposals' of all levels.
     levels: int = 4                 # remlt: K, the ladder's levels
@@ -104,6 +112,8 @@ class RenderSettings:
         except OverflowError:  # eps_ratio ** (levels - 2) past the largest float
             raise SceneError(f"the eps ladder overflows: eps ratio {self.eps_ratio} over "
                              f"{self.levels} levels") from None
+        if self.mis not in MIS_HEURISTICS:
+            raise SceneError(f"unknown MIS heuristic '{self.mis}' (choose from {', '.join(MIS_HEURISTICS)})")
         if self.pixel_filter not in PIXEL_FILTERS:
             raise SceneError(f"unknown pixel filter '{self.pixel_filter}' "
                              f"(choose from {', '.join(PIXEL_FILTERS)})")
@@ -181,12 +191,25 @@ class Renderer:
         self.settings = settings
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
-        self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
+        splat = settings.pixel_filter == "splat"
+        if settings.algorithm == "bdpt" and not splat:
+            # Light tracing lands anywhere on the film: only the splatting film can take it.
+            data.warnings.append("bdpt: the importance-sampled pixel filter is not supported "
+                                 "(light tracing needs the splatting film); splatting instead")
+            splat = True
+        self.scene = NativeScene(data, splat_filter=splat)
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
             self.workers = mlt.make_workers(self.scene.core, settings, n,
                                             self.scene.width * self.scene.height)
+        elif settings.algorithm == "bdpt":
+            self.workers = [_core.BdptIntegrator(self.scene.core, seed=settings.seed, worker=w,
+                                                 num_workers=n, spp=spp, capacity=settings.batch,
+                                                 mis=settings.mis,
+                                                 strategy_images=settings.strategy_images,
+                                                 strategies=settings.bdpt_strategies)
+                            for w in range(n)]
         else:
             self.workers = [_core.PathTracer(self.scene.core, seed=settings.seed, worker=w,
                                              num_workers=n, spp=spp, capacity=settings.batch)
@@ -226,10 +249,12 @@ class Renderer:
         no_occlusion = np.zeros(0, np.int32)
         deadline = None if self.settings.time is None else self._start_time + self.settings.time
         stopped = False
+        # Bidirectional paths may still have connections queued when no ray is in flight.
+        bidirectional = isinstance(worker, _core.BdptIntegrator)
         with lock:
             n = worker.start()
-        while n:
-            prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
+        while n or (bidirectional and worker.busy):
+            prim = (embree.run(o[:n], d[:n]).astype(np.int32, copy=False) if n else no_occlusion)
             with lock:
                 m = worker.intersect_done(prim)
             if m:
@@ -243,7 +268,7 @@ class Renderer:
                                 (deadline is not None and time.perf_counter() >= deadline)):
                 worker.stop()  # paths in flight finish their last bounces
                 stopped = True
-            if n == 0:
+            if n == 0 and not (bidirectional and worker.busy):
                 with lock:
                     n = worker.advance()  # Metropolis: the next generation; path tracing: 0
 
@@ -312,8 +337,10 @@ class Renderer:
         # The film's sums (src/film.h), pooled over workers: every one is linear in samples.
         sums, sum_sq, samples = self._film_sums(squares=True)
         with np.errstate(over="ignore", invalid="ignore"):  # the guards below clean up
-            mean = film_mean(*sums)
-            var = film_variance(*sums, sum_sq=sum_sq)
+            mean = film_mean(*sums[:3])
+            if sums[3] is not None:  # bdpt: light tracing's splats, per group
+                mean, sums = add_light_tracing(mean, sums)
+            var = film_variance(*sums[:3], sum_sq=sum_sq)
         image = np.empty((h, w, 4), np.float32)
         with np.errstate(over="ignore"):
             image[..., :3] = mean
@@ -327,7 +354,10 @@ class Renderer:
         """The path tracers' film sums pooled over workers, each worker's read under its
         lock (one moment of it); with squares, also the one-pixel filter's sums of squares
         (None when the film splats) and the sample count."""
-        names = ("film_sum", "film_weight_sum", "film_expected_weight")
+        names = ("film_sum", "film_weight_sum", "film_expected_weight", "film_count")
+        bidirectional = self.settings.algorithm == "bdpt"
+        if bidirectional:
+            names += ("splat_sum",)
         sums, sum_sq, samples = None, None, 0
         for worker, lock in zip(self.workers, self._locks):
             with lock:
@@ -342,6 +372,10 @@ class Renderer:
                 total += part
             if sum_sq is not None:
                 sum_sq += sq
+        # (sum of w L, sum of w, expected sum of w, light tracing's splats per group and
+        # its samples per group, or None)
+        counts = sums[3].reshape(sums[3].shape[0], -1).sum(axis=1)
+        sums = sums[:3] + ([sums[4], counts] if bidirectional else [None, None])
         return sums, sum_sq, samples
 
     def image(self, out: np.ndarray | None = None) -> np.ndarray:
@@ -358,7 +392,10 @@ class Renderer:
         # snapshot()'s variance makes it 5-20x slower than this mean alone (1080p, measured).
         sums, _, _ = self._film_sums()
         with np.errstate(over="ignore", invalid="ignore"):
-            out[..., :3] = film_mean(*sums)
+            mean = film_mean(*sums[:3])
+            if sums[3] is not None:
+                mean, _ = add_light_tracing(mean, sums)
+            out[..., :3] = mean
         out[..., 3] = 1.0
         if not np.isfinite(out).all():
             np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -388,6 +425,24 @@ class Renderer:
         with np.errstate(over="ignore", invalid="ignore"):
             levels = mlt.level_images(frozen, self.scene.width, self.scene.height)
         return None if levels is None else finite_float32(levels)
+
+    def strategy_images(self) -> dict | None:
+        """bdpt with strategy_images: each strategy's own image {(s, t): (H, W, 3) float32},
+        an unbiased estimate of the part of the image its MIS weights give it, for paths of
+        up to 5 segments; their sum over s at one length is the image's paths of that length."""
+        if self.settings.algorithm != "bdpt" or not self.settings.strategy_images:
+            return None
+        total, samples = None, 0
+        for worker, lock in zip(self.workers, self._locks):
+            with lock:
+                sums = np.array(worker.strategy_sums, np.float64)
+                samples += int(worker.stats()["paths"])
+            total = sums if total is None else total + sums
+        if not samples:
+            total[...] = 0.0
+        else:
+            total /= samples
+        return {st: finite_float32(total[i]) for i, st in enumerate(_core.bdpt_strategies())}
 
     @property
     def elapsed(self) -> float:
@@ -451,7 +506,7 @@ class FrozenWorker:
 
     def __init__(self, worker, films: bool, levels: bool):
         self._stats = worker.stats()
-        if isinstance(worker, _core.PathTracer):
+        if isinstance(worker, (_core.PathTracer, _core.BdptIntegrator)):
             return
         self.steps_per_level = worker.steps_per_level
         self.generation_budget = worker.generation_budget
@@ -469,6 +524,21 @@ class FrozenWorker:
 
     def stats(self) -> dict:
         return self._stats
+
+
+def add_light_tracing(mean, sums):
+    """Bidirectional path tracing's image: the camera film's estimate plus light tracing's
+    splats over the number of samples (each sample traced one light subpath). For the
+    variance, each group's light tracing estimate joins that group's film sums, so that
+    film_variance's batch means see the sum of both."""
+    s, w, d, splats, counts = sums
+    total = counts.sum()
+    if total <= 0:
+        return mean, sums
+    mean = mean + splats.sum(axis=0) / total
+    per_group = np.where(counts > 0, 1.0 / np.maximum(counts, 1), 0.0)
+    s = s + w[..., None] * (splats * per_group[:, None, None, None])
+    return mean, (s, w, d, splats, counts)
 
 
 def bootstrap_image(frozen, width: int, height: int) -> np.ndarray:
