@@ -274,6 +274,10 @@ void BdptIntegrator::extend_light(int slot, int tri, const Vec3& o, const Vec3& 
             Vec3 w = y0.p - hit.p;
             float len = length(w);
             if (len > 0.f) v.wo = w / len;
+            // The disk point must see the face the centre's ray found: behind its tangent
+            // plane the surface itself blocks it (at a glass ball's rim this sent light
+            // in from the inside, 8 standard errors of light outside a spot's cone).
+            alive = len > 0.f && dot(v.wo, hit.ng) * dot(-d, hit.ng) > 0.f;
         }
         EmissionPdfs ep = emission_pdfs(scene_, y0.light, hit.p, hit.ng, radius_);
         float cos_x = std::fabs(dot(hit.ng, v.wo));
@@ -289,7 +293,7 @@ void BdptIntegrator::extend_light(int slot, int tri, const Vec3& o, const Vec3& 
         Vec3 le = emitted_radiance(scene_, y0.light, hit.p);
         y0.beta = le / ep.origin;
         v.beta = le * (g / (ep.origin * ep.x_area));
-        alive = ep.origin > 0.f && ep.x_area > 0.f && is_finite(v.beta) && !is_black(v.beta);
+        alive = alive && ep.origin > 0.f && ep.x_area > 0.f && is_finite(v.beta) && !is_black(v.beta);
     } else {
         const Vertex& prev = L[i - 1];
         v.pdf_fwd = prev.delta ? 1.f : to_area(prev.pdf_dir, prev, v);
@@ -304,7 +308,8 @@ void BdptIntegrator::extend_light(int slot, int tri, const Vec3& o, const Vec3& 
     Vec3 wi;
     // A light vertex i scatters only if a vertex i + 1 can still reach the camera within
     // max_bounces + 1 scatterings.
-    if (i <= scene_.max_bounces && scatter(slot, L, i, true, wi)) {
+    if (i <= scene_.max_bounces && scatter(slot, L, i, true, wi) &&
+        !(i == 1 && L[0].light.soft && !v.delta)) {  // no strategy would use it (path_pdfs.h)
         push_ray(slot, Kind::Light, lifted(hit.p, hit.ng, wi), wi);
         return;
     }
@@ -389,6 +394,7 @@ void BdptIntegrator::assemble(const Vertex* light, int s, const Vertex* camera, 
     path_.delta[k] = 0;
     path_.pnee = s > 0 ? light[0].pdf_nee : 0.0;
     path_.hittable = s > 0 && light[0].hittable;
+    path_.soft_light = s > 0 && light[0].light.soft;
     path_.camera_connectable = scene_.camera.connectable();
 }
 
@@ -406,6 +412,7 @@ void BdptIntegrator::add_emission_hit(int slot, const LightPoint& lp, const Vec3
         light.pdf_nee = ep.nee;
         light.pdf_rev = x1.delta ? 1.f : x1.pdf_dir * ep.to_area;
         light.hittable = light_hittable(scene_, lp);
+        light.light = lp;
         assemble(&light, 1, C, j);
         path_.pL[1] = ep.x_area;
         w = strategy_weight(0);
@@ -469,6 +476,7 @@ void BdptIntegrator::connect_nee(int slot, int t) {
     light.pdf_nee = ep.nee;
     light.pdf_rev = pdf_f * ep.to_area;
     light.hittable = light_hittable(scene_, lp);
+    light.light = lp;
     assemble(&light, 1, C, t);
     path_.pL[1] = ep.x_area;
     path_.delta[1] = 0;

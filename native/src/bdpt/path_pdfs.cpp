@@ -9,6 +9,7 @@ bool PathPdfs::possible(int s) const {
     if (s < 0 || s > k) return false;          // t = 0: the camera cannot be hit
     if (k == 1) return s == 0;                 // a light seen directly: its emission alone
     if (s == 0) return hittable;
+    if (soft_light && s >= 2 && !delta[1]) return false;
     if (s == k) return camera_connectable && !delta[k - 1];
     // A connection joins x_{s-1} and x_s with smooth lobes (x_0 is a light: any light can be
     // sampled by next-event estimation).

@@ -24,6 +24,11 @@ struct PathPdfs {
     double pnee = 0;            // x_0's density by next-event estimation from x_1
     bool hittable = false;      // a ray can hit x_0 (s = 0 is possible)
     bool camera_connectable = false;  // t = 1 is possible
+    // x_0 is on a soft-falloff lamp (a disk facing x_1): light subpaths (s >= 2) carry only
+    // the paths whose x_1 is a delta vertex; the others belong to s = 0 and s = 1 alone
+    // (lights.h, place_soft_light_point: the light subpath's first segment is exact only
+    // where nothing but x_1's own surface can block it).
+    bool soft_light = false;
 
     void resize(int segments) {
         k = segments;
