@@ -38,10 +38,10 @@ def load_reference(name):
     return mean, var
 
 
-def render_tempera(name, spp=SPP, seed=7):
+def render_tempera(name, spp=SPP, seed=7, algorithm="pt"):
     bpy.ops.wm.open_mainfile(filepath=str(SCENES / f"{name}.blend"), load_ui=False)
     data = export_for_render(bpy.context.scene)
-    snap = Renderer(data, RenderSettings(spp=spp, seed=seed)).run()
+    snap = Renderer(data, RenderSettings(spp=spp, seed=seed, algorithm=algorithm)).run()
     return snap
 
 
@@ -50,10 +50,18 @@ def test_every_scene_has_a_reference():
     assert blends and blends == REFERENCES
 
 
+# Bidirectional path tracing: fewer samples, each worth more (light tracing finds the
+# caustic and the door's light at once).
+BDPT_SPP = 48
+BDPT_SPP_FOR = {"caustic": 256}
+
+
+@pytest.mark.parametrize("algorithm", ["pt", "bdpt"])
 @pytest.mark.parametrize("name", REFERENCES)
-def test_pt_matches_cycles(name):
+def test_matches_cycles(name, algorithm):
     ref, ref_var = load_reference(name)
-    snap = render_tempera(name, spp=SPP_FOR.get(name, SPP))
+    spp = (SPP_FOR.get(name, SPP) if algorithm == "pt" else BDPT_SPP_FOR.get(name, BDPT_SPP))
+    snap = render_tempera(name, spp=spp, algorithm=algorithm)
     assert snap.image.shape[:2] == ref.shape[:2]
     # The mean criterion must have power: the tolerance at least two standard errors.
     pixels = ref.shape[0] * ref.shape[1]
@@ -61,7 +69,7 @@ def test_pt_matches_cycles(name):
     assert np.all(mean_se < MEAN_TOLERANCE / 2 * ref.mean(axis=(0, 1))), (name, mean_se)
     assert np.isfinite(snap.image).all()
     c = compare(snap.image, snap.variance, ref, ref_var, snap.correlation)
-    report = (f"{name}: mean ratio {np.round(c.mean_ratio, 4)}, excess-error z {c.excess_error_z:.2f}, "
+    report = (f"{name} ({algorithm}): mean ratio {np.round(c.mean_ratio, 4)}, excess-error z {c.excess_error_z:.2f}, "
               f"MSE/expected {c.mse_over_expected:.3f}")
     print(report)
     assert np.all(np.abs(c.mean_ratio - 1.0) < MEAN_TOLERANCE), report

@@ -160,27 +160,46 @@ def test_bdpt_matches_pt_with_lamps():
                    A.camera((0.0, -2.5, 1.5), (0, 0, 0.4), size=24, fov_half_tan=0.6),
                    lights=lights, max_bounces=3)
     pt = render(data, "pt", spp=64)
-    for strategies in ("mis", "light_tracing"):
-        snap = render(data, spp=32, bdpt_strategies=strategies)
-        assert_same_mean(snap, pt, strategies)
+    assert_same_mean(render(data, spp=32), pt, "mis")
+    # Light tracing alone, where it can carry all the light: a soft-falloff lamp's light
+    # subpaths only serve paths that meet a delta vertex first (path_pdfs.h), so here the
+    # spot is a sphere lamp.
+    data.lights[0].soft_falloff = False
+    pt = render(data, "pt", spp=64)
+    assert_same_mean(render(data, spp=32, bdpt_strategies="light_tracing"), pt, "light tracing")
 
 
-def test_glass_caustic_matches_pt():
-    """A glass ball over a floor under a small area lamp: the caustic comes through delta
-    vertices, which only light tracing and the camera's own hits can produce."""
+@pytest.mark.parametrize("soft", [False, True])
+def test_glass_caustic_matches_pt(soft):
+    """A glass ball over a floor under a small lamp: the caustic comes through delta
+    vertices, which only light tracing and the camera's own hits can produce. Compared by
+    image regions too: a soft lamp's disk once lit the shadow's edge 40% wrong while the
+    whole image's mean stayed within 1%."""
     ball = A.uv_sphere(0.3, center=(0, 0, 0.6), rings=24, segments=48)
     floor = A.quad((-2, -2, 0), (4, 0, 0), (0, 4, 0))
     glass = Material("glass", [Lobe("glass", (1, 1, 1), roughness=0.0, ior=1.5)])
     m = np.eye(4)
     m[:3, 3] = (0, 0, 1.6)
-    lamp = Light(name="area", kind="area", to_world=m, color=(1, 1, 1), energy=40.0,
-                 shape="SQUARE", size=0.3)
+    if soft:
+        lamp = Light(name="spot", kind="spot", to_world=m, color=(1, 1, 1), energy=40.0,
+                     radius=0.2, soft_falloff=True, spot_size=0.8, spot_blend=0.2)
+    else:
+        lamp = Light(name="area", kind="area", to_world=m, color=(1, 1, 1), energy=40.0,
+                     shape="SQUARE", size=0.3)
     data = A.scene([("ball", ball, 0), ("floor", floor, 1)], [glass, A.diffuse(0.8)],
                    A.camera((0.0, -1.8, 1.4), (0, 0, 0.2), size=24, fov_half_tan=0.6),
                    lights=[lamp], max_bounces=6)
     pt = render(data, "pt", spp=256)
     snap = render(data, spp=32)
     assert_same_mean(snap, pt, "caustic")
+    # 6 x 6 regions of the floor below the ball (the lower half of the image).
+    def regions(x):
+        return x[12:, :].reshape(2, 6, 6, 4, -1).sum(axis=(1, 3))
+    d = regions(snap.image[..., :3] - pt.image[..., :3])
+    # Neighbouring pixels share splats: a region's variance is its pixels' times the sum of
+    # the correlation kernel.
+    var = regions(snap.variance + pt.variance) * float(snap.correlation.sum())
+    assert np.all(np.abs(d) < Z * np.sqrt(var) + 1e-6), d / np.sqrt(var)
 
 
 @pytest.mark.parametrize("bounces", [0, 1])
