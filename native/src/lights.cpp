@@ -212,14 +212,26 @@ bool sample_lamp(const Lamp& lamp, const Vec3& p, float u1, float u2, LightSampl
 
 }  // namespace
 
-bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, float u2,
-                  LightSample& out) {
+namespace {
+
+// A light of the distribution by power; -1 when there is none to pick.
+int select_light(const Scene& scene, float u_select, float& p_select) {
     int n = scene.num_lights();
-    if (n == 0) return false;
+    if (n == 0) return -1;
     auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
     int index = std::min(int(it - scene.light_cdf.begin()), n - 1);
-    float p_select = scene.light_pmf[index];
-    if (!(p_select > 0.f)) return false;
+    p_select = scene.light_pmf[index];
+    return p_select > 0.f ? index : -1;
+}
+
+}  // namespace
+
+bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, float u2,
+                  LightSample& out) {
+    float p_select;
+    int index = select_light(scene, u_select, p_select);
+    if (index < 0) return false;
+    int n = scene.num_lights();
     int num_lamps = int(scene.lamps.size());
     if (scene.environment_is_light && index == n - 1) {
         if (!scene.environment.sample(u1, u2, out.wi, out.radiance, out.pdf)) return false;
@@ -368,12 +380,9 @@ bool is_world_light(const Scene& scene, int index) {
 
 bool sample_emission(const Scene& scene, const Vec3& centre, float radius, float u_select,
                      float u1, float u2, float u3, float u4, EmissionSample& out) {
-    int n = scene.num_lights();
-    if (n == 0) return false;
-    auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
-    int index = std::min(int(it - scene.light_cdf.begin()), n - 1);
-    float p_select = scene.light_pmf[index];
-    if (!(p_select > 0.f)) return false;
+    float p_select;
+    int index = select_light(scene, u_select, p_select);
+    if (index < 0) return false;
     LightPoint& lp = out.point;
     lp = LightPoint();
     lp.light = index;

@@ -164,6 +164,17 @@ int BdptIntegrator::start() {
     return num_rays_;
 }
 
+BdptIntegrator::Vertex BdptIntegrator::surface_vertex(const SurfaceHit& hit, const Vec3& d,
+                                                     int depth) {
+    Vertex v;
+    v.hit = hit;
+    v.p = hit.p;
+    v.ng = hit.ng;
+    v.wo = -d;
+    v.depth = depth;
+    return v;
+}
+
 bool BdptIntegrator::evaluate_shading(const Vertex& v, Shading& out) {
     const Material& mat = scene_.materials[scene_.material_ids[v.hit.triangle]];
     out.ns = v.hit.ns;
@@ -256,12 +267,7 @@ void BdptIntegrator::extend_light(int slot, int tri, const Vec3& o, const Vec3& 
     }
     SurfaceHit hit = reconstruct_hit(scene_, tri, o, d);
     Vertex& v = L[i];
-    v = Vertex();
-    v.hit = hit;
-    v.p = hit.p;
-    v.ng = hit.ng;
-    v.wo = -d;
-    v.depth = i - 1;
+    v = surface_vertex(hit, d, i - 1);
     bool alive = true;
     if (i == 1) {
         Vertex& y0 = L[0];
@@ -339,12 +345,7 @@ void BdptIntegrator::extend_camera(int slot, int tri, const Vec3& o, const Vec3&
     }
     const Vertex& prev = C[j - 1];
     Vertex& v = C[j];
-    v = Vertex();
-    v.hit = hit;
-    v.p = hit.p;
-    v.ng = hit.ng;
-    v.wo = -d;
-    v.depth = j - 1;
+    v = surface_vertex(hit, d, j - 1);
     v.beta = st.camera_beta;
     v.pdf_fwd = j == 1 ? camera_pdf_area(v) : (prev.delta ? 1.f : to_area(prev.pdf_dir, prev, v));
     st.num_camera = j + 1;

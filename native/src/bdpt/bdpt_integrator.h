@@ -152,6 +152,7 @@ class BdptIntegrator {
     void fill_shadow_batch();
     void finish(int slot);
 
+    static Vertex surface_vertex(const SurfaceHit& hit, const Vec3& d, int depth);
     bool evaluate_shading(const Vertex& v, Shading& out);
     Bsdf make_bsdf(const Shading& sh, const Vertex& v, const Vec3& wo) const;
     float to_area(float pdf_solid, const Vertex& from, const Vertex& to) const;
