@@ -64,7 +64,7 @@ OPTION_CASES = [
     (["--s1", "0"], "--s1"), (["--s1", "0.6"], "--s1"), (["--s2", "inf"], "--s2"),
     (["--s1", "0.2", "--s2", "0.1"], "s1=0.2, s2=0.1"),
     (["--chains", "0"], "--chains"), (["--chains", "100000000"], "--chains"),
-    (["--combine", "best"], "--combine"), (["--algorithm", "bdpt"], "--algorithm"),
+    (["--combine", "best"], "--combine"), (["--algorithm", "mmlt"], "--algorithm"),
     (["--output", "x.jpg"], "--output x.jpg"), (["--output", "noext"], "--output noext"),
     (["--write-levels", "x.tif"], "--write-levels x.tif"),
     (["--bogus"], "--bogus"), (["--spp"], "--spp"),

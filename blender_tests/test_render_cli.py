@@ -58,7 +58,7 @@ def test_missing_file():
     (["--spp", "0"], 2, "argument --spp: 0 is outside"),
     (["--spp", "4", "--time", "2"], 2, "not allowed with"),
     (["--threads", "-1"], 2, "argument --threads: -1 is outside"),
-    (["--algorithm", "bdpt"], 2, "invalid choice"),
+    (["--algorithm", "mmlt"], 2, "invalid choice"),
     (["--output", "x.jpg"], 2, ".exr or .png"),
 ])
 def test_bad_options(args, status, message):

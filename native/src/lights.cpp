@@ -492,7 +492,10 @@ void place_soft_light_point(const Scene& scene, LightPoint& lp, const Vec3& x, f
 EmissionPdfs emission_pdfs(const Scene& scene, const LightPoint& lp, const Vec3& x,
                            const Vec3& ng_x, float radius) {
     EmissionPdfs out;
-    if (lp.light < 0) return out;
+    if (lp.light < 0) {  // a world that is no light: only a ray can find it, per solid angle
+        out.to_area = lp.infinite ? 1.f : 0.f;
+        return out;
+    }
     float p_select = scene.light_pmf[lp.light];
     auto cos_x = [&](const Vec3& w) { return is_black(ng_x) ? 1.f : std::fabs(dot(ng_x, w)); };
     if (lp.infinite) {
@@ -651,8 +654,10 @@ LightPoint sampled_light_point(const Scene& scene, const LightSample& ls, const 
 }
 
 bool light_hittable(const Scene& scene, const LightPoint& lp) {
+    // The world, sampled or not (a constant world is no light, yet rays see it).
+    if (lp.infinite && (lp.light < 0 || is_world_light(scene, lp.light)))
+        return scene.environment.visible(kWorldVisibleBounce);
     if (lp.light < 0 || lp.delta_position || lp.delta_direction) return false;
-    if (is_world_light(scene, lp.light)) return scene.environment.visible(kWorldVisibleBounce);
     if (lp.light >= light_count_lamps(scene)) return true;
     return (scene.lamps[lp.light].flags & kLampVisibleBounces) != 0;
 }

@@ -114,7 +114,8 @@ LightPoint triangle_light_point(const Scene& scene, int triangle, const Vec3& p,
 // The light point that sample_light chose from p.
 LightPoint sampled_light_point(const Scene& scene, const LightSample& ls, const Vec3& p);
 // Whether a ray leaving a scene surface can hit this light point (so that a camera subpath
-// can end on it): not a point lamp or an ideal sun, and visible to bounce rays.
+// can end on it): not a point lamp or an ideal sun, and visible to bounce rays; the world
+// (world_light_point) whenever bounce rays see it, whether or not it is a light.
 bool light_hittable(const Scene& scene, const LightPoint& lp);
 // The world seen along d (from the scene towards the world), as a light point.
 LightPoint world_light_point(const Scene& scene, const Vec3& d);

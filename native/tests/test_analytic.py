@@ -182,7 +182,7 @@ def test_zero_area_lamp_is_skipped():
 
 
 def test_bad_settings_are_refused():
-    for bad in (dict(spp=0), dict(spp=None, time=-1.0), dict(spp=4, algorithm="bdpt"),
+    for bad in (dict(spp=0), dict(spp=None, time=-1.0), dict(spp=4, algorithm="mmlt"),
                 dict(spp=4, threads=-2)):
         with pytest.raises(SceneError):
             Renderer(box_scene(), RenderSettings(**bad))

@@ -202,6 +202,18 @@ def test_glass_caustic_matches_pt(soft):
     assert np.all(np.abs(d) < Z * np.sqrt(var) + 1e-6), d / np.sqrt(var)
 
 
+def test_a_constant_world_that_is_no_light_matches_pt():
+    """A grey world that next-event estimation does not sample: only the camera's own
+    hits (s = 0) can carry it, with weight 1 (it was once weighted 0, 15% dark on the
+    lamps scene)."""
+    floor = A.quad((-2, -2, 0), (4, 0, 0), (0, 4, 0))
+    wall = A.quad((-2, 1, 0), (0, 0, 2), (4, 0, 0))
+    data = A.scene([("floor", floor, 0), ("wall", wall, 0)], [A.diffuse(0.7)],
+                   A.camera((0.0, -2.5, 1.5), (0, 0, 0.4), size=16, fov_half_tan=0.6),
+                   lights=[A.point_light((0, 0, 1), 20.0)], world=(0.3, 0.3, 0.3), max_bounces=3)
+    assert_same_mean(render(data, spp=16), render(data, "pt", spp=32), "grey world")
+
+
 @pytest.mark.parametrize("bounces", [0, 1])
 def test_max_bounces_zero_and_one_match_pt(box, bounces):
     data = copy.deepcopy(box)
