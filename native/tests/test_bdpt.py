@@ -79,6 +79,18 @@ def test_mis_weights_sum_to_one_on_random_paths_of_every_length(mis):
     assert checked > 2500
 
 
+def test_mis_weights_survive_densities_beyond_double_range():
+    """Scaling every density by c scales every strategy's density by c^(k+1): the weights
+    stay the same even where the products overflow (the log-space path)."""
+    rng = np.random.default_rng(8)
+    for k in (3, 9, 40):
+        pL, pC, delta, pnee, hittable, connectable = random_path(rng, k)
+        base = _core.bdpt_mis_weights(pL, pC, delta, pnee, hittable, connectable, "power")
+        for c in (1e150, 1e-150):
+            scaled = _core.bdpt_mis_weights(pL * c, pC * c, delta, pnee * c, hittable, connectable, "power")
+            assert scaled == pytest.approx(base, rel=1e-9, abs=1e-12)
+
+
 def test_mis_weights_follow_the_densities():
     """Two strategies of a 2-segment path whose densities differ by 3: the power heuristic
     gives them 9:1, the balance heuristic 3:1 (negative control for a normalised-anything
