@@ -70,7 +70,7 @@ def test_render_panels_draw_every_setting():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     drawn = set()
-    for algorithm in ('PT', 'PSSMLT', 'REMLT'):
+    for algorithm in ('PT', 'BDPT', 'PSSMLT', 'REMLT'):
         for halt in ('SAMPLES', 'TIME', 'BOTH'):
             scene.tempera.algorithm, scene.tempera.halt = algorithm, halt
             context = SimpleNamespace(scene=scene, engine='TEMPERA')

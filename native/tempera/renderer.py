@@ -130,6 +130,12 @@ MLT_FILM_BYTES = 6 * 8
 MLT_LEVEL_FILM_BYTES = 3 * 8
 # Per worker slot of the wavefront (rays, shadow rays, path state), measured generously.
 SLOT_BYTES = 256
+# Bidirectional paths: light tracing's splat sums (4 groups, the total, its derivative
+# the Metropolis film keeps) per pixel; a subpath vertex, generously; the core's cap on a
+# worker's vertices (bdpt_integrator.cpp, kVertexBudget).
+BDPT_SPLAT_BYTES = 6 * 3 * 8
+BDPT_VERTEX_BYTES = 256
+BDPT_VERTEX_BUDGET = 512 << 20
 # Metropolis: one primary-sample coordinate (value, stamp and their backups); a bootstrap
 # sample (radiance, pixel, I).
 COORDINATE_BYTES = 16
@@ -139,6 +145,9 @@ BOOTSTRAP_SAMPLE_BYTES = 24
 def memory_needed(settings: RenderSettings, pixels: int, max_bounces: int) -> int:
     """Bytes the workers' films, batches and (Metropolis) chain states and bootstraps take."""
     n = settings.num_threads
+    if settings.algorithm == "bdpt":  # the camera film, light tracing's splats, two subpaths
+        vertices = min(settings.batch * (2 * max_bounces + 5) * BDPT_VERTEX_BYTES, BDPT_VERTEX_BUDGET)
+        return n * (pixels * (PT_FILM_BYTES + BDPT_SPLAT_BYTES) + vertices)
     if settings.algorithm not in mlt.MLT_ALGORITHMS:
         return n * (pixels * PT_FILM_BYTES + settings.batch * SLOT_BYTES)
     levels = len(mlt.ladder(settings))
