@@ -527,9 +527,7 @@ void BdptIntegrator::connect_pair(int slot, int s, int t) {
         make_bsdf(shading_camera_[t - 1], z, -w).eval(z.wo, rev);
         path_.pL[s + 1] = to_area(rev, z, C[t - 2]);
     }
-    float rev;
-    make_bsdf(shading_light_[s - 1], y, w).eval(y.wo, rev);
-    path_.pC[s - 2] = s >= 3 ? to_area(rev, y, L[s - 2]) : rev * L[0].to_area;
+    path_.pC[s - 2] = light_end_reverse(L, s, w);
     double weight = strategy_weight(s);
     if (!(weight > 0.0)) return;
     Vec3 origin = lifted(y.p, y.ng, w);
@@ -538,6 +536,13 @@ void BdptIntegrator::connect_pair(int slot, int s, int t) {
     if (!(tfar > 0.f)) return;
     queue_connection(slot, origin, span / tfar, tfar, value * float(weight), nullptr,
                      strategy_index(s, t));
+}
+
+float BdptIntegrator::light_end_reverse(const Vertex* L, int s, const Vec3& w) {
+    const Vertex& y = L[s - 1];
+    float rev;
+    make_bsdf(shading_light_[s - 1], y, w).eval(y.wo, rev);
+    return s >= 3 ? to_area(rev, y, L[s - 2]) : rev * L[0].to_area;
 }
 
 void BdptIntegrator::connect_camera(int slot, int s) {
@@ -560,9 +565,7 @@ void BdptIntegrator::connect_camera(int slot, int s) {
     assemble(L, s, camera_path(slot), 1);
     path_.pC[s - 1] = camera_pdf_area(y);
     path_.delta[s - 1] = 0;
-    float rev;
-    make_bsdf(shading_light_[s - 1], y, w).eval(y.wo, rev);
-    path_.pC[s - 2] = s >= 3 ? to_area(rev, y, L[s - 2]) : rev * L[0].to_area;
+    path_.pC[s - 2] = light_end_reverse(L, s, w);
     double weight = strategy_weight(s);
     if (!(weight > 0.0)) return;
     Vec3 origin = lifted(y.p, y.ng, w);

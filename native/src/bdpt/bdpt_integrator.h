@@ -147,6 +147,9 @@ class BdptIntegrator {
     void connect_nee(int slot, int t);
     void connect_pair(int slot, int s, int t);
     void connect_camera(int slot, int s);
+    // The density of y_{s-2} from y_{s-1} when the path leaves y_{s-1} along w (towards
+    // the camera side): the connection's light-side reverse density.
+    float light_end_reverse(const Vertex* L, int s, const Vec3& w);
     void queue_connection(int slot, const Vec3& origin, const Vec3& dir, float tfar,
                           const Vec3& value, const CameraSample* at, int strategy);
     void fill_shadow_batch();
