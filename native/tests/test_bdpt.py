@@ -226,6 +226,37 @@ def test_a_constant_world_that_is_no_light_matches_pt():
     assert_same_mean(render(data, spp=16), render(data, "pt", spp=32), "grey world")
 
 
+@pytest.mark.parametrize("camera", [dict(projection="ORTHOGRAPHIC", half_width=1.5, half_height=1.5),
+                                    dict(aperture_radius=0.05, focus_distance=2.5),
+                                    dict(projection="FISHEYE_EQUIDISTANT")])
+def test_cameras_light_tracing_cannot_reach_match_pt(camera):
+    """Orthographic, thin-lens and panoramic cameras have no t = 1 connection here: the
+    other strategies' weights must cover its share (a sun and a point lamp)."""
+    floor = A.quad((-2, -2, 0), (4, 0, 0), (0, 4, 0))
+    wall = A.quad((-2, 1, 0), (0, 0, 2), (4, 0, 0))
+    data = A.scene([("floor", floor, 0), ("wall", wall, 0)], [A.diffuse(0.7)],
+                   A.camera((0.0, -2.5, 1.5), (0, 0, 0.4), size=16, fov_half_tan=0.6),
+                   lights=[A.point_light((0, 0, 1), 20.0)], max_bounces=3)
+    for k, v in camera.items():
+        setattr(data.camera, k, v)
+    assert_same_mean(render(data, spp=16), render(data, "pt", spp=32), str(camera))
+
+
+def test_sun_with_and_without_angle_matches_pt():
+    floor = A.quad((-2, -2, 0), (4, 0, 0), (0, 4, 0))
+    wall = A.quad((-2, 1, 0), (0, 0, 2), (4, 0, 0))
+    tilt = np.eye(4)
+    tilt[:3, :3] = [[1, 0, 0], [0, np.cos(0.5), -np.sin(0.5)], [0, np.sin(0.5), np.cos(0.5)]]
+    for angle in (0.0, 0.2):
+        sun = Light(name="sun", kind="sun", to_world=tilt, color=(1, 1, 1), energy=2.0, angle=angle)
+        data = A.scene([("floor", floor, 0), ("wall", wall, 0)], [A.diffuse(0.7)],
+                       A.camera((0.0, -2.5, 1.5), (0, 0, 0.4), size=16, fov_half_tan=0.6),
+                       lights=[sun], max_bounces=3)
+        pt = render(data, "pt", spp=32)
+        assert_same_mean(render(data, spp=16), pt, f"sun {angle}")
+        assert_same_mean(render(data, spp=16, bdpt_strategies="light_tracing"), pt, f"sun {angle}, light tracing")
+
+
 @pytest.mark.parametrize("bounces", [0, 1])
 def test_max_bounces_zero_and_one_match_pt(box, bounces):
     data = copy.deepcopy(box)
