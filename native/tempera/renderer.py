@@ -19,7 +19,7 @@ from . import mlt
 from .film import film_mean, film_variance, pixel_correlation
 from .image_io import finite_float32
 from .native_scene import NativeScene
-from .scene_data import SceneData, SceneError
+from .scene_data import SceneData, SceneError, World
 
 ALGORITHMS = ("pt", "bdpt", "pssmlt", "remlt")
 AVAILABLE_ALGORITHMS = ("pt", "bdpt", "pssmlt", "remlt")
@@ -528,10 +528,11 @@ def bdpt_unsupported(data: SceneData) -> list:
     if any(lobe.kind == 'transparent' for m in data.materials for lobe in m.lobes):
         missing.append("transparent surfaces (Transparent BSDF, alpha)")
     w = data.world
-    if w.sun is not None:
-        missing.append("the Sky Texture's sun disc")
-    if not (w.visible_camera and w.visible_diffuse and w.visible_glossy and w.visible_transmission):
-        missing.append("the world's ray visibility")
+    if isinstance(w, World):  # (not a bare colour)
+        if w.sun is not None:
+            missing.append("the Sky Texture's sun disc")
+        if not (w.visible_camera and w.visible_diffuse and w.visible_glossy and w.visible_transmission):
+            missing.append("the world's ray visibility")
     return missing
 
 

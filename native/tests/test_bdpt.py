@@ -288,3 +288,20 @@ def test_stop_mid_render_finishes_cleanly(box):
     r = Renderer(copy.deepcopy(box), RenderSettings(algorithm="bdpt", time=0.3, threads=2))
     snap = r.run()
     assert np.isfinite(snap.image).all() and r.stats()["samples"] > 0
+
+
+def test_a_scene_bdpt_does_not_model_warns_and_renders_with_path_tracing(box):
+    """A transparent surface (its shadow rays must pass it) is outside what the light
+    subpaths model: the render says so and path traces, the same image as PT's."""
+    data = copy.deepcopy(box)
+    data.materials[0].lobes.append(Lobe("transparent", color=(0.3, 0.3, 0.3)))
+    renderer = Renderer(data, RenderSettings(algorithm="bdpt", spp=8, seed=3, threads=2, batch=1024))
+    snap = renderer.run()
+    assert renderer.settings.algorithm == "pt"
+    assert any("bdpt:" in w and "transparent" in w and "path tracing" in w for w in data.warnings)
+    reference = Renderer(copy.deepcopy(data), RenderSettings(algorithm="pt", spp=8, seed=3, threads=2,
+                                                              batch=1024)).run()
+    np.testing.assert_array_equal(snap.image, reference.image)
+    # Negative control: the box itself (nothing BDPT lacks) stays bidirectional.
+    plain = Renderer(copy.deepcopy(box), RenderSettings(algorithm="bdpt", spp=1, seed=3, threads=2, batch=1024))
+    assert plain.settings.algorithm == "bdpt"
