@@ -281,9 +281,11 @@ def main():
 def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     import bpy
     from addon.export.render_depsgraph import export_for_render
+    from addon.passes import compute_passes
     from addon.settings import render_settings
     from tempera.color_management import write_display_png
     from tempera.image_io import write_exr
+    from tempera.metadata import render_metadata
     from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
@@ -348,11 +350,11 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
         sys.stderr.write("render.py: the render failed; writing the partial image\n")
     snap = renderer.snapshot()
     stats = renderer.stats()
-    metadata = {"tempera:" + k: v for k, v in renderer.settings_dict().items() if v is not None}
-    metadata.update({"tempera:" + k: v for k, v in stats.items()})
-    metadata["tempera:scene"] = blend_name
-    metadata["tempera:export_seconds"] = export_seconds
-    metadata["Software"] = "Tempera"
+    metadata = render_metadata(renderer, stats, blend_name, export_seconds)
+    # Render passes and the film's alpha (addon/passes.py), then denoising (tempera/denoise.py).
+    passes = compute_passes(renderer.scene, bpy.context.view_layer, seed=settings.seed)
+    if "Alpha" in passes:
+        snap.image[..., 3] = passes.pop("Alpha")[..., 0]
     if stats.get("message"):
         warn(stats["message"])
     pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]
@@ -361,7 +363,7 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     try:
         for path in args.output or []:
             if path.lower().endswith(".exr"):
-                write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
+                write_exr(path, snap.image, metadata, extra={"variance": snap.variance, **passes})
             else:
                 write_display_png(path, snap.image, view)
             written.append(path)

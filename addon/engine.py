@@ -18,6 +18,7 @@ import numpy as np
 
 from .export import ExportCancelled, export_scene
 from .frame import Frame, border_region
+from . import passes
 from .refresh import RefreshSchedule
 from .settings import render_settings
 from .status import status_line
@@ -64,6 +65,9 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
     def _display(self, result, pixels: np.ndarray) -> None:
         result.layers[0].passes["Combined"].rect.foreach_set(pixels)
         self.update_result(result)
+
+    def update_render_passes(self, scene=None, renderlayer=None):
+        passes.register_passes(self, scene, renderlayer)
 
     def render(self, depsgraph):
         # Blender only logs an exception raised here: report it so the render fails for real.
@@ -123,11 +127,17 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
             self.report({'WARNING'}, "the scene has no lights: the image is black")
         timings.setup = time.perf_counter() - start - timings.export
 
+        passes.add_passes(self, depsgraph.view_layer)
         result = self.begin_result(0, 0, self.resolution_x, self.resolution_y,
                                    layer=depsgraph.view_layer.name)
         self._result_given = True
         try:
             self._run(renderer, result, scene.render, timings)
+            passes.finish_result(result, renderer, depsgraph.view_layer,
+                                 bpy.path.basename(bpy.data.filepath) or "untitled",
+                                 timings.export, border_region(scene.render, renderer.scene.width,
+                                                               renderer.scene.height),
+                                 trace=not timings.cancelled)
         finally:
             self.end_result(result)
             timings.total = time.perf_counter() - start

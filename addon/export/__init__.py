@@ -16,7 +16,7 @@ from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
-from .render_settings import warn_unsupported_settings
+from .render_settings import light_path_settings, warn_unsupported_settings
 from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
 from .world import export_world
@@ -36,10 +36,12 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
     scene = depsgraph.scene
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
-    materials = MaterialTable()
+    view_layer = depsgraph.view_layer
+    materials = MaterialTable(getattr(view_layer, 'material_override', None))
     geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
+    pass_index = {}  # instance name -> the object's Pass Index (the IndexOB pass)
 
     for inst in depsgraph.object_instances:
         if test_break is not None and test_break():
@@ -52,8 +54,10 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
             # Copy now: the iterator reuses this memory for the next instance.
             # Cycles' Random: an instance's own id, else one hashed from the object's name.
             random_id = inst.random_id if inst.is_instance else _core.object_random_id(ob.name)
-            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst),
-                         random_id)
+            name = _instance_name(inst)
+            geometry.add(ob, np.array(inst.matrix_world, np.float64), name, random_id)
+            if ob.pass_index:
+                pass_index[name] = int(ob.pass_index)
         elif ob.type == 'LIGHT':
             light = export_light(ob, np.array(inst.matrix_world, np.float64), log)
             if light is not None:
@@ -63,7 +67,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         # Curve, surface, text and metaball objects need nothing here: since Blender 3.0 the
         # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
 
-    warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
+    warn_unsupported_settings(scene, view_layer, objects.values(), log)
     translated = materials.translate(log)
     programs = [m.program for m in translated if m.program is not None]
     arrays = geometry.bake(texture_coords=any(reads_inputs(p, TEXTURE_COORDS) for p in programs),
@@ -78,6 +82,8 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         corner_colors=arrays['corner_colors'],
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
+        triangle_flags=arrays['triangle_flags'],
+        object_pass_index=pass_index,
         objects=arrays['objects'],
         materials=translated,
         camera=camera,
@@ -85,6 +91,7 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         world=export_world(depsgraph.scene_eval.world, log),
         max_bounces=_max_bounces(scene),
         filter_width=_filter_width(scene, log),
+        light_paths=light_path_settings(scene),
         warnings=log.messages,
     )
 

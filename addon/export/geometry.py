@@ -130,11 +130,26 @@ class Instance(NamedTuple):
     material_lut: np.ndarray  # (max slot + 1,) int32: slot -> SceneData material id
     name: str
     info: np.ndarray | None = None   # the Object Info row (_core.InstanceInfo columns)
+    flags: int = _core.TRI_DEFAULT   # ray visibility and holdout (_core.TRI_*)
 
 
-# Cycles' per-object ray visibility; Tempera renders every object visible to every ray.
-RAY_VISIBILITY = ('visible_camera', 'visible_diffuse', 'visible_glossy',
-                  'visible_transmission', 'visible_shadow')
+# Cycles' per-object ray visibility, and the triangle flag bit each one keeps set.
+RAY_VISIBILITY = (('visible_camera', _core.TRI_VISIBLE_CAMERA),
+                  ('visible_diffuse', _core.TRI_VISIBLE_DIFFUSE),
+                  ('visible_glossy', _core.TRI_VISIBLE_GLOSSY),
+                  ('visible_transmission', _core.TRI_VISIBLE_TRANSMISSION),
+                  ('visible_shadow', _core.TRI_VISIBLE_SHADOW))
+
+
+def object_flags(ob) -> int:
+    """The triangle flags of an object's faces: which rays see it, and whether it is held out."""
+    flags = 0
+    for name, bit in RAY_VISIBILITY:
+        if getattr(ob, name, True):
+            flags |= bit
+    if getattr(ob, 'is_holdout', False):
+        flags |= _core.TRI_HOLDOUT
+    return flags
 
 
 class GeometryCollector:
@@ -145,6 +160,7 @@ class GeometryCollector:
         self._meshes = {}             # mesh pointer -> MeshArrays
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
+        self._flags = {}              # object pointer -> its triangle flags
 
     def add(self, ob, matrix: np.ndarray, name: str, random_id: int = 0) -> None:
         """Record one evaluated mesh object (or instance of one) placed by `matrix`;
@@ -165,15 +181,15 @@ class GeometryCollector:
         if lut is None:
             lut = self._luts[lut_key] = self._material_lut(ob, arrays)
             self._check_object(ob)
-        self._instances[key].append(Instance(matrix, lut, name, _instance_info(ob, matrix, random_id)))
+        flags = self._flags.get(ob.as_pointer())
+        if flags is None:
+            flags = self._flags[ob.as_pointer()] = object_flags(ob)
+        self._instances[key].append(Instance(matrix, lut, name,
+                                             _instance_info(ob, matrix, random_id), flags))
 
     def _check_object(self, ob):
-        hidden = [flag for flag in RAY_VISIBILITY if not getattr(ob, flag, True)]
-        if hidden:
-            self.log.add(f"object '{ob.name}': ray visibility ({', '.join(hidden)} off) is "
-                         f"not supported; rendered visible to all rays")
-        if getattr(ob, 'is_holdout', False) or getattr(ob, 'is_shadow_catcher', False):
-            self.log.add(f"object '{ob.name}': holdout and shadow catcher are not supported; "
+        if getattr(ob, 'is_shadow_catcher', False):
+            self.log.add(f"object '{ob.name}': shadow catcher is not supported; "
                          f"rendered as an ordinary object")
 
     def _material_lut(self, ob, arrays):
@@ -209,6 +225,8 @@ class GeometryCollector:
             'objects': [],
             'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
             'instance_info': [] if instance_info else None,
+            'triangle_flags': (np.empty(num_t, np.uint8) if any(
+                inst.flags != _core.TRI_DEFAULT for _, insts in groups for inst in insts) else None),
         }
         v0 = t0 = 0
         while groups:
@@ -224,6 +242,9 @@ class GeometryCollector:
                     out['instance_info'].extend(inst.info for inst in batch)
                     out['triangle_instance'][t0:t0 + len(batch) * nt] = np.repeat(
                         np.arange(first, first + len(batch), dtype=np.int32), nt)
+                if out['triangle_flags'] is not None:
+                    out['triangle_flags'][t0:t0 + len(batch) * nt] = np.repeat(
+                        np.array([inst.flags for inst in batch], np.uint8), nt)
                 v0 += len(batch) * nv
                 t0 += len(batch) * nt
         if instance_info:

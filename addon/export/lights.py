@@ -35,6 +35,9 @@ def export_light(ob, matrix: np.ndarray, log):
         normalize=bool(getattr(lamp, 'normalize', True)),
         visible_camera=bool(ob.visible_camera),
         visible_bounces=bool(ob.visible_diffuse or ob.visible_glossy or ob.visible_transmission),
+        # Cycles: the lamp's Cast Shadow and the object's Shadow ray visibility.
+        cast_shadow=bool(getattr(ob, 'visible_shadow', True) and getattr(lamp, 'use_shadow', True)
+                         and getattr(getattr(lamp, 'cycles', None), 'cast_shadow', True)),
     )
     if lamp.type in ('POINT', 'SPOT'):
         light.radius = lamp.shadow_soft_size

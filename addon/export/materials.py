@@ -14,12 +14,15 @@ def default_material() -> Material:
 class MaterialTable:
     """Assigns SceneData material ids; only materials some exported triangle uses get one."""
 
-    def __init__(self):
+    def __init__(self, override=None):
         self._ids = {}          # key -> id
         self._materials = []    # bpy Material or None (default), by id
+        self.override = override  # the view layer's Material Override: every slot uses it
 
     def id_of(self, mat) -> int:
         """The id for an evaluated bpy Material, or for None: the default material."""
+        if self.override is not None:
+            mat = self.override
         # Slots may hold the original or its evaluated copy: key both by the original.
         key = None if mat is None else mat.original.name_full
         if key not in self._ids:
@@ -28,5 +31,9 @@ class MaterialTable:
         return self._ids[key]
 
     def translate(self, log) -> list:
-        return [default_material() if mat is None else translate_material(mat, log)
-                for mat in self._materials]
+        out = []
+        for mat in self._materials:
+            material = default_material() if mat is None else translate_material(mat, log)
+            material.pass_index = int(getattr(mat, 'pass_index', 0) or 0)
+            out.append(material)
+        return out

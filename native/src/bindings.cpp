@@ -10,6 +10,8 @@
 
 #include "bsdf_bindings.h"
 #include "material_bindings.h"
+#include "light_path_bindings.h"
+#include "pass_bindings.h"
 #include "camera_bindings.h"
 #include "world_bindings.h"
 #include "mlt_bindings.h"
@@ -42,6 +44,7 @@ struct PyScene {
     In<float> uvs, texture_coords;
     In<int32_t> triangle_instance;
     In<float> instance_info, corner_colors;
+    nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu> triangle_flags;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> uvs_, In<float> texture_coords_,
@@ -176,6 +179,7 @@ NB_MODULE(_core, m) {
           "repaired corner normals); fills `degenerate` and repairs `normals` in place.");
 
     bind_materials(m);
+    bind_light_paths(m);
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>,
@@ -188,6 +192,16 @@ NB_MODULE(_core, m) {
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)
         .def_prop_ro("num_triangles", [](const PyScene& s) { return s.scene.num_triangles; })
+        // Set before any integrator is made (light_paths.h); integrators read them live.
+        .def_prop_rw("light_paths", [](const PyScene& s) { return s.scene.light_paths; },
+                     [](PyScene& s, const LightPaths& lp) { s.scene.light_paths = lp; })
+        .def("set_triangle_flags",
+             [](PyScene& s, nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu> flags) {
+                 if (flags.size() != size_t(s.scene.num_triangles))
+                     throw std::invalid_argument("triangle_flags has the wrong size");
+                 s.triangle_flags = flags;
+                 s.scene.triangle_flags = flags.size() ? flags.data() : nullptr;
+             }, nb::arg("flags"))
         .def_prop_ro("num_lights", [](const PyScene& s) { return s.scene.num_lights(); })
         .def_prop_ro("num_emissive_triangles",
                      [](const PyScene& s) { return int(s.scene.emitter_triangles.size()); });
@@ -259,5 +273,6 @@ NB_MODULE(_core, m) {
 
     bind_bsdf_probe(m);
     bind_mlt(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
+    bind_passes(m, [](nb::handle h) -> const Scene& { return nb::cast<PyScene&>(h).scene; });
     bind_textures(m);
 }

@@ -326,23 +326,28 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     float u_inner = clamp01((target - before) / std::max(c.select, 1e-30f));
     u_inner = std::min(u_inner, kOneMinusEpsilon);
     Vec3 wi;
+    // Cycles' bounce types: translucency counts as transmission, a pass-through as
+    // transparent, every specular or glossy reflection as glossy.
+    ScatterType type = ScatterType::Glossy;
     switch (c.model) {
         case Model::Lambert:
         case Model::OrenNayar:
             wi = cosine_hemisphere(u1, u2);
+            type = ScatterType::Diffuse;
             break;
         case Model::Translucent:
             wi = cosine_hemisphere(u1, u2);
             wi.z = -wi.z;
+            type = ScatterType::Transmission;
             break;
         case Model::Transparent:
             // Straight on: the ray continues as if the surface were not there.
-            out = {-wo_world_, c.weight / p_lobe, p_lobe, true};
+            out = {-wo_world_, c.weight / p_lobe, p_lobe, true, ScatterType::Transparent};
             return true;
         case Model::Reflection:
             if (c.delta) {
                 wi = Vec3(-wo_.x, -wo_.y, wo_.z);
-                out = {frame_.to_world(wi), c.weight * fresnel(c, wo_.z) / p_lobe, p_lobe, true};
+                out = {frame_.to_world(wi), c.weight * fresnel(c, wo_.z) / p_lobe, p_lobe, true, type};
                 return dot(out.wi, ng_) > 0.f;
             } else {
                 Vec3 wo = to_lobe(c, wo_);
@@ -353,11 +358,12 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             Vec3 h = c.delta ? Vec3(0.f, 0.f, 1.f) : GGX(c.ax).sample_visible(wo_, u1, u2);
             float F = fresnel_dielectric(dot(wo_, h), c.eta);
             bool reflected = u_inner < F;
+            if (!reflected) type = ScatterType::Transmission;
             if (reflected) wi = reflect(wo_, h);
             else if (!refract(wo_, h, c.eta, wi)) return false;
             if (c.delta) {
                 out = {frame_.to_world(wi), c.weight * (reflected ? c.f0 : c.b) / p_lobe,
-                       p_lobe * (reflected ? F : 1.f - F), true};
+                       p_lobe * (reflected ? F : 1.f - F), true, type};
                 return (dot(out.wi, ng_) > 0.f) == reflected;
             }
             // A rough facet can send either branch to the other side of the macro surface;
@@ -370,7 +376,7 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     float pdf;
     Vec3 f = eval(wi_world, pdf);
     if (!(pdf > 0.f) || is_black(f)) return false;
-    out = {wi_world, f * (std::fabs(wi.z) / pdf), pdf, false};
+    out = {wi_world, f * (std::fabs(wi.z) / pdf), pdf, false, type};
     return is_finite(out.weight);
 }
 

@@ -6,6 +6,7 @@
 // its albedo estimate; evaluation sums all smooth components, so the mixture pdf is exact
 // and MIS works.
 #pragma once
+#include "light_paths.h"
 #include "lobes/oren_nayar.h"
 #include "math.h"
 #include "scene.h"
@@ -17,6 +18,7 @@ struct BsdfSample {
     Vec3 weight;   // f * |cos| / pdf
     float pdf = 0; // solid-angle pdf (the discrete probability for a delta lobe)
     bool delta = false;
+    ScatterType type = ScatterType::Diffuse;  // the bounce type Cycles would count
 };
 
 class Bsdf {

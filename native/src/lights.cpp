@@ -228,6 +228,7 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         out.on_triangle = false;
     } else if (index < num_lamps) {
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
+        out.unshadowed = (scene.lamps[index].flags & kLampNoShadow) != 0;
     } else {
         int e = index - num_lamps;
         int tri = scene.emitter_triangles[e];
@@ -269,7 +270,7 @@ float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, 
 }
 
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf) {
+                             bool camera_ray, bool escaped, float bsdf_pdf, float t_min) {
     Vec3 total(0.f);
     int visibility = camera_ray ? kLampVisibleCamera : kLampVisibleBounces;
     for (size_t i = 0; i < scene.lamps.size(); ++i) {
@@ -280,12 +281,12 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
             if (lamp.radius <= 0.f) continue;
             t = lamp.soft() ? intersect_facing_disk(lamp.position, lamp.radius, o, d)
                             : intersect_sphere(lamp.position, lamp.radius, o, d);
-            if (!(t < t_max)) continue;
+            if (!(t < t_max && t >= t_min)) continue;
         } else if (lamp.type == LampType::Sun) {
             if (!escaped || lamp.sun_cos_max >= 1.f || dot(d, -lamp.axis) < lamp.sun_cos_max) continue;
             t = kInfinity;
         } else {
-            if (!intersect_area(lamp, o, d, t) || !(t < t_max)) continue;
+            if (!intersect_area(lamp, o, d, t) || !(t < t_max && t >= t_min)) continue;
         }
         Vec3 le = lamp_radiance(lamp, o, d);
         if (is_black(le)) continue;

@@ -15,6 +15,7 @@ struct LightSample {
     bool delta;       // a point lamp or an angle-0 sun: no MIS with BSDF sampling
     bool on_triangle; // the light point lies on an emissive triangle (in embree)
     Vec3 light_normal;// emissive triangle only: its geometric normal
+    bool unshadowed = false;  // a lamp with Cast Shadow off: no shadow ray
 };
 
 // Picks a light by power and samples a point on it as seen from p.
@@ -32,9 +33,10 @@ float environment_light_pdf(const Scene& scene, const Vec3& wi);
 // Emission picked up by a ray (o, d) from every lamp in front of t_max (it passes through
 // lamps). camera_ray selects the camera visibility flag. Each lamp's radiance is weighted
 // by the power heuristic against light sampling unless bsdf_pdf is 0 (a delta bounce or a
-// camera ray). escaped: the ray left the scene, so a sun can be seen.
+// camera ray). escaped: the ray left the scene, so a sun can be seen. t_min: lamps nearer
+// than it were already picked up (a ray continued past a surface hidden from it).
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf);
+                             bool camera_ray, bool escaped, float bsdf_pdf, float t_min = 0.f);
 
 inline float power_heuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;

@@ -7,6 +7,7 @@
 #include <vector>
 #include "camera.h"
 #include "environment.h"
+#include "light_paths.h"
 #include "lobe.h"
 #include "material.h"
 #include "math.h"
@@ -18,6 +19,7 @@ constexpr int kLightRecord = 24;     // see tempera/lights.py
 
 enum class LampType : int { Sphere = 0, Sun = 1, AreaRect = 2, AreaEllipse = 3 };
 constexpr int kLampVisibleCamera = 1, kLampVisibleBounces = 2, kLampSoftFalloff = 4;
+constexpr int kLampNoShadow = 8;  // Cast Shadow off: its light is never occluded
 
 struct Lamp {
     LampType type;
@@ -55,6 +57,9 @@ struct Scene {
     // 12 floats per triangle (RGBA per corner) of the render colour attribute, or none:
     // exported only when some material has a Color Attribute node.
     const float* corner_colors = nullptr;
+    // One TriangleFlag byte per triangle (light_paths.h), or none: every triangle is seen
+    // by every ray. Exported only when some object hides from a ray type or is a holdout.
+    const uint8_t* triangle_flags = nullptr;
     int num_triangles = 0;
 
     std::vector<Lobe> lobes;
@@ -63,6 +68,7 @@ struct Scene {
     Camera camera;
     Environment environment;             // what rays see when they leave the scene
     int max_bounces = 8;                 // Cycles' meaning: up to max_bounces + 1 scatterings
+    LightPaths light_paths;              // per-type limits, clamping, transparent film
     float filter_width = 1.5f;           // Cycles' Blackman-Harris filter_width, in pixels
     bool splat_filter = true;            // splat samples over the footprint (film.h), or not
     float scene_radius = 1;              // bounding sphere: the environment's selection power

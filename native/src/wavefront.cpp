@@ -10,6 +10,30 @@ namespace tempera {
 
 namespace {
 constexpr int kRouletteDepth = 3;  // scatterings before Russian roulette may end a path
+// Surfaces hidden from a ray that it may pass in a row before it is dropped (a guard against
+// a ray stuck between coincident hidden faces; Cycles' traversal skips them without count).
+constexpr int kMaxHiddenPasses = 256;
+
+uint8_t visibility_bit(ScatterType type) {
+    switch (type) {
+        case ScatterType::Diffuse: return kTriVisibleDiffuse;
+        case ScatterType::Glossy: return kTriVisibleGlossy;
+        default: return kTriVisibleTransmission;
+    }
+}
+}
+
+bool Wavefront::past_type_limit(const PathState& ps) const {
+    const LightPaths& lp = scene_.light_paths;
+    return ps.bounces_of[int(ScatterType::Diffuse)] > lp.diffuse_bounces ||
+           ps.bounces_of[int(ScatterType::Glossy)] > lp.glossy_bounces ||
+           ps.bounces_of[int(ScatterType::Transmission)] > lp.transmission_bounces ||
+           ps.bounces_of[int(ScatterType::Transparent)] > lp.transparent_bounces;
+}
+
+void Wavefront::add_light(PathState& ps, const Vec3& value, bool direct) const {
+    const LightPaths& lp = scene_.light_paths;
+    ps.radiance += clamp_contribution(value, direct ? lp.clamp_direct : lp.clamp_indirect);
 }
 
 Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
@@ -40,6 +64,11 @@ bool Wavefront::begin_path(int slot) {
     ps.depth = 0;
     ps.bsdf_pdf = 0.f;
     ps.ray_flag = kWorldVisibleCamera;
+    for (int& n : ps.bounces_of) n = 0;
+    ps.ray_visibility = kTriVisibleCamera;
+    ps.camera_chain = true;
+    ps.travelled = 0.f;
+    ps.hidden_passes = 0;
     const Camera& cam = scene_.camera;
     float lens_u = 0.5f, lens_v = 0.5f;
     if (cam.has_lens()) {
@@ -92,29 +121,57 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         tri = -1;
         t_max = ps.clip;
     }
-    if (scene_.has_lamps())
-        ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
-                                                         tri < 0, ps.bsdf_pdf);
+    bool direct = ps.depth <= 1;  // clamping: what the camera sees and direct light
+    if (scene_.has_lamps()) {
+        // After hidden surfaces, the lamps' MIS weights are seen from the scattering point.
+        Vec3 le = ps.travelled > 0.f
+            ? lamp_emission_along_ray(scene_, o - d * ps.travelled, d, t_max + ps.travelled,
+                                      ps.depth == 0, tri < 0, ps.bsdf_pdf, ps.travelled)
+            : lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0, tri < 0, ps.bsdf_pdf);
+        add_light(ps, ps.beta * le, direct);
+    }
     if (tri < 0) {
         const Environment& env = scene_.environment;
-        if (env.visible(ps.ray_flag)) {
+        bool held_out = ps.camera_chain && scene_.light_paths.film_transparent;
+        if (env.visible(ps.ray_flag) && !held_out) {
             float w = 1.f;
             if (ps.bsdf_pdf > 0.f && scene_.environment_is_light)
                 w = power_heuristic(ps.bsdf_pdf, environment_light_pdf(scene_, d));
-            ps.radiance += ps.beta * env.radiance(d) * w;
+            add_light(ps, ps.beta * env.radiance(d) * w, direct);
         }
         finished_.push_back(slot);
         return;
+    }
+    if (scene_.triangle_flags) {
+        uint8_t flags = scene_.triangle_flags[tri];
+        if (!(flags & ps.ray_visibility)) {  // hidden from this ray: it goes on past
+            if (++ps.hidden_passes > kMaxHiddenPasses) {
+                finished_.push_back(slot);
+                return;
+            }
+            ps.travelled += hit.t;
+            if (ps.depth == 0) ps.clip -= hit.t;
+            Vec3 side = dot(d, hit.ng) > 0.f ? hit.ng : -hit.ng;
+            push_ray(slot, offset_ray_origin(hit.p, side), d);
+            return;
+        }
+        if ((flags & kTriHoldout) && ps.camera_chain) {  // held out: black, alpha 0 (passes)
+            finished_.push_back(slot);
+            return;
+        }
     }
     const Material& mat = scene_.materials[scene_.material_ids[tri]];
     if (!is_black(mat.emission)) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
-            w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t, hit.ng));
-        ps.radiance += ps.beta * mat.emission * w;
+            w = power_heuristic(ps.bsdf_pdf,
+                                emitter_pdf(scene_, tri, d, hit.t + ps.travelled, hit.ng));
+        add_light(ps, ps.beta * mat.emission * w, direct);
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
-    if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0)) {
+    // The per-type limits stop a path the same way.
+    if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0) ||
+        past_type_limit(ps)) {
         finished_.push_back(slot);
         return;
     }
@@ -142,7 +199,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         if (!is_black(f)) {
             float w = ls.delta ? 1.f : power_heuristic(ls.pdf, bsdf_pdf);
             Vec3 value = ps.beta * f * ls.radiance * (bsdf.cos_shading(ls.wi) * w / ls.pdf);
-            if (!is_black(value) && is_finite(value)) {
+            value = clamp_contribution(value, ps.depth == 0 ? scene_.light_paths.clamp_direct
+                                                            : scene_.light_paths.clamp_indirect);
+            if (ls.unshadowed && is_finite(value)) {  // Cast Shadow off: never occluded
+                ps.radiance += value;
+            } else if (!is_black(value) && is_finite(value)) {
                 Vec3 side = dot(ls.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
                 Vec3 origin = offset_ray_origin(hit.p, side);
                 Vec3 dir = ls.wi;
@@ -186,6 +247,13 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
     }
     ps.bsdf_pdf = bs.delta ? 0.f : bs.pdf;
     ps.depth += 1;
+    ps.bounces_of[int(bs.type)] += 1;
+    if (bs.type != ScatterType::Transparent) {  // a pass-through keeps the ray's type
+        ps.camera_chain = false;
+        ps.ray_visibility = visibility_bit(bs.type);
+    }
+    ps.travelled = 0.f;
+    ps.hidden_passes = 0;
     ps.ray_flag = kWorldVisibleBounce;
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
     push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);

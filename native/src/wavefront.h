@@ -77,7 +77,17 @@ class Wavefront {
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
         int ray_flag = 0;     // which world visibility flag the current ray tests
+        // Light Paths (light_paths.h): scatterings per ScatterType, the TriangleFlag bit the
+        // current ray tests, whether only pass-throughs came since the camera, and the
+        // distance since the last scattering (rays continued past surfaces hidden from them).
+        int bounces_of[4] = {0, 0, 0, 0};
+        uint8_t ray_visibility = 0;
+        bool camera_chain = true;
+        float travelled = 0;
+        int hidden_passes = 0;
     };
+    bool past_type_limit(const PathState& ps) const;
+    void add_light(PathState& ps, const Vec3& value, bool direct) const;
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
     void shade(int slot, int tri, const Vec3& o, const Vec3& d);

@@ -65,6 +65,7 @@ TYPE_ELLIPSE = 3
 FLAG_VISIBLE_CAMERA = 1
 FLAG_VISIBLE_BOUNCES = 2
 FLAG_SOFT_FALLOFF = 4
+FLAG_NO_SHADOW = 8      # native/src/scene.h kLampNoShadow: Cast Shadow off
 
 NOT_A_SPOT = -2.0
 # Stands for an infinite smoothstep scale (spot_blend = 0: a hard cone edge) and an infinite
@@ -108,7 +109,8 @@ def light_record(light) -> np.ndarray:
     color = np.asarray(light.color, np.float64).reshape(3)
     strength = color * float(light.energy)
     flags = ((FLAG_VISIBLE_CAMERA if light.visible_camera else 0)
-             | (FLAG_VISIBLE_BOUNCES if light.visible_bounces else 0))
+             | (FLAG_VISIBLE_BOUNCES if light.visible_bounces else 0)
+             | (0 if light.cast_shadow else FLAG_NO_SHADOW))
     normalize = bool(getattr(light, "normalize", True))
     kind = light.kind
     if kind in ("point", "spot"):

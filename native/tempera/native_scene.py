@@ -93,13 +93,36 @@ def scene_radius(data: SceneData) -> float:
     return float(max(0.5 * np.linalg.norm(hi - lo), 1e-3))
 
 
+def build_embree(positions, triangles):
+    """An embree scene of these triangles, its BVH built (embree builds on the first query;
+    done here, before workers share it)."""
+    import embreex.mesh_construction as mesh_construction
+    import embreex.rtcore_scene as rtcore_scene
+
+    scene = rtcore_scene.EmbreeScene()
+    if len(triangles):
+        mesh_construction.TriangleMesh(scene, positions, np.ascontiguousarray(triangles))
+    scene.run(np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32))
+    return scene
+
+
+def light_path_settings(core, data: SceneData) -> None:
+    """Cycles' Light Paths settings and per-triangle flags into the core scene
+    (native/src/light_paths.h), before any integrator is made."""
+    record = _core.LightPaths()
+    for name, value in data.light_paths.items():
+        if not hasattr(record, name):
+            raise SceneError(f"unknown light path setting '{name}'")
+        setattr(record, name, value)
+    core.light_paths = record
+    if data.triangle_flags is not None:
+        core.set_triangle_flags(data.triangle_flags)
+
+
 class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
     def __init__(self, data: SceneData, splat_filter: bool = True):
-        import embreex.mesh_construction as mesh_construction
-        import embreex.rtcore_scene as rtcore_scene
-
         data.validate()
         self.data = data
         materials = [material_desc(m) for m in data.materials]
@@ -138,12 +161,14 @@ class NativeScene:
             world_texture=data.world.texture,
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
-        self.embree = rtcore_scene.EmbreeScene()
-        if data.num_triangles:
-            mesh_construction.TriangleMesh(self.embree, data.positions, data.triangles)
-        # embree builds its BVH on the first query; do it now, before workers share it.
-        probe = np.zeros((1, 3), np.float32)
-        self.embree.run(probe, np.array([[0, 0, 1]], np.float32))
+        light_path_settings(self.core, data)
+        self.embree = build_embree(data.positions, data.triangles)
+        # Shadow rays test only the triangles that cast shadows (Cycles' Shadow visibility).
+        self.shadow_embree = self.embree
+        if data.triangle_flags is not None:
+            casts = (data.triangle_flags & _core.TRI_VISIBLE_SHADOW) != 0
+            if not casts.all():
+                self.shadow_embree = build_embree(data.positions, data.triangles[casts])
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)

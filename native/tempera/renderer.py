@@ -220,7 +220,7 @@ class Renderer:
     def _drive(self, worker, lock) -> None:
         """The wavefront loop. Only the worker's own calls write its state (embree reads its
         ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
-        embree = self.scene.embree
+        embree, shadow_embree = self.scene.embree, self.scene.shadow_embree
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)
@@ -233,7 +233,7 @@ class Renderer:
             with lock:
                 m = worker.intersect_done(prim)
             if m:
-                occluded = embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
+                occluded = shadow_embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
                 occluded = occluded.astype(np.int32, copy=False)
             else:
                 occluded = no_occlusion

@@ -76,6 +76,7 @@ class Light:
     spread: float = np.pi         # area: spread angle, radians
     visible_camera: bool = False  # Cycles' ray visibility flags
     visible_bounces: bool = True  # seen by diffuse/glossy/transmission rays
+    cast_shadow: bool = True      # Cast Shadow / Shadow ray visibility: off, never occluded
 
 
 @dataclass
@@ -111,6 +112,8 @@ class Material:
     program: object = None        # tempera.shading.Program whose registers the lobes read
     normal: object = None         # Reg of the shading normal (bump, normal map), or None
     tangent: object = None        # Reg of the anisotropy tangent, or None
+    holdout: float = 0.0          # the Holdout shader's weight: the share the film's alpha loses
+    pass_index: int = 0           # Blender's material Pass Index (the IndexMA pass)
 
 
 @dataclass
@@ -160,6 +163,14 @@ class SceneData:
     warnings: list = field(default_factory=list)
     max_bounces: int = 8                      # Cycles' max_bounces meaning
     filter_width: float = 1.5                 # Cycles' Blackman-Harris filter_width, pixels
+    # Fields of _core.LightPaths by name (per-type bounce limits, clamping, transparent
+    # film); what is left out keeps the core's default (no limit, no clamp, opaque film).
+    light_paths: dict = field(default_factory=dict)
+    # (T,) uint8 _core.TRI_* flags (ray visibility, holdout) per triangle, or None: every
+    # triangle visible to every ray.
+    triangle_flags: np.ndarray | None = None
+    # Object name (as in `objects`) -> its Pass Index, for the IndexOB pass; absent: 0.
+    object_pass_index: dict = field(default_factory=dict)
 
     @property
     def num_triangles(self) -> int:
@@ -204,6 +215,10 @@ class SceneData:
             self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
             if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
                 raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
+        if self.triangle_flags is not None:
+            self.triangle_flags = np.ascontiguousarray(self.triangle_flags, np.uint8).reshape(-1)
+            if len(self.triangle_flags) != T:
+                raise SceneError("triangle_flags need one entry per triangle")
         if (self.instance_info is None) != (self.triangle_instance is None):
             raise SceneError("instance_info and triangle_instance go together")
         if self.instance_info is not None:
@@ -290,3 +305,5 @@ class SceneData:
             self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
         if self.corner_colors is not None:
             self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])
+        if self.triangle_flags is not None:
+            self.triangle_flags = np.ascontiguousarray(self.triangle_flags[keep])

@@ -46,7 +46,7 @@ def translate_material(mat, log) -> Material:
         normal = _displacement_as_bump(mat, values, displacement, normal)
     return Material(mat.name, closure.lobes, closure.emission,
                     program=program if program.registers else None, normal=normal,
-                    tangent=values.tangent)
+                    tangent=values.tangent, holdout=float(min(max(closure.holdout, 0.0), 1.0)))
 
 
 def _render_uv_names(mat):

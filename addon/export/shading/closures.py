@@ -20,6 +20,7 @@ BLACK = (0.0, 0.0, 0.0)
 class Closure:
     lobes: list = field(default_factory=list)
     emission: object = BLACK
+    holdout: float = 0.0    # the Holdout shader's weight (a constant; the film's alpha loses it)
 
 
 def _is_zero(v):
@@ -100,7 +101,8 @@ class ClosureCompiler:
             emission = (tuple(c * ew for c in emission)
                         if not isinstance(emission, Reg) and not isinstance(ew, Reg)
                         else self.v.vop('SCALE', emission, ew))
-        return Closure(lobes, emission)
+        holdout = closure.holdout * ew if closure.holdout and not isinstance(ew, Reg) else closure.holdout
+        return Closure(lobes, emission, holdout)
 
     def added(self, a, b):
         if a.emission == BLACK:
@@ -111,7 +113,7 @@ class ClosureCompiler:
             emission = self.v.vmath('ADD', a.emission, b.emission)
         else:
             emission = tuple(x + y for x, y in zip(a.emission, b.emission))
-        return Closure(a.lobes + b.lobes, emission)
+        return Closure(a.lobes + b.lobes, emission, a.holdout + b.holdout)
 
     # Node handlers, one per supported node.type (see HANDLERS)
 
@@ -173,8 +175,8 @@ class ClosureCompiler:
         return Closure([Lobe('diffuse', color=self._in(node, 'Color', context))])
 
     def holdout(self, node, context):
-        self.warn(f"Holdout {where(node, context)} is not supported; rendered as black")
-        return Closure()
+        # Black, and seen from the camera it cuts its weight out of the film's alpha.
+        return Closure(holdout=1.0)
 
     def emission(self, node, context):
         return Closure([], self._emission(node, context, 'Color', 'Strength'))
@@ -185,10 +187,10 @@ class ClosureCompiler:
         b = self.closure(node.inputs[2], context)
         fa, fb = self.v.math('SUBTRACT', 1.0, fac), fac
         ea, eb = fa, fb
-        if is_varying(fac) and (a.emission != BLACK or b.emission != BLACK):
-            self.warn(f"Mix Shader {where(node, context)} mixes emission by a factor that "
-                      f"varies over the surface; the emission uses the socket's typed-in "
-                      f"factor")
+        if is_varying(fac) and (a.emission != BLACK or b.emission != BLACK
+                                or a.holdout or b.holdout):
+            self.warn(f"Mix Shader {where(node, context)} mixes emission or holdout by a factor "
+                      f"that varies over the surface; they use the socket's typed-in factor")
             eb = min(max(float(node.inputs['Fac'].default_value), 0.0), 1.0)
             ea = 1.0 - eb
         return self.added(self.scaled(a, fa, ea), self.scaled(b, fb, eb))
