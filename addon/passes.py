@@ -38,10 +38,17 @@ LIGHT_PASS_FLAGS = {
     "use_pass_cryptomatte_material": "Cryptomatte Material",
     "use_pass_cryptomatte_asset": "Cryptomatte Asset",
     "use_pass_shadow_catcher": "Shadow Catcher",
+    "use_pass_subsurface_direct": "Subsurface Direct",
+    "use_pass_subsurface_indirect": "Subsurface Indirect",
+    "use_pass_subsurface_color": "Subsurface Color",
+    "use_pass_grease_pencil": "Grease Pencil",
 }
 CYCLES_LIGHT_PASS_FLAGS = {
     "use_pass_volume_direct": "Volume Direct", "use_pass_volume_indirect": "Volume Indirect",
+    "use_pass_volume_scatter": "Volume Scatter", "use_pass_volume_transmit": "Volume Transmit",
+    "use_pass_volume_majorant": "Volume Majorant",
     "use_pass_shadow_catcher": "Shadow Catcher", "pass_debug_sample_count": "Sample Count",
+    "pass_render_time": "Render Time",
 }
 PASS_TYPES = {1: 'VALUE', 3: 'VECTOR'}
 

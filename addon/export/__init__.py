@@ -88,12 +88,18 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         materials=translated,
         camera=camera,
         lights=lights,
-        world=export_world(depsgraph.scene_eval.world, log),
+        world=export_world(_world(depsgraph), log),
         max_bounces=_max_bounces(scene),
         filter_width=_filter_width(scene, log),
         light_paths=light_path_settings(scene),
         warnings=log.messages,
     )
+
+
+def _world(depsgraph):
+    """The scene's world, or the view layer's World Override (as Cycles renders it)."""
+    override = getattr(depsgraph.view_layer, 'world_override', None)
+    return override.evaluated_get(depsgraph) if override is not None else depsgraph.scene_eval.world
 
 
 def _uses_color_attributes() -> bool:

@@ -36,6 +36,8 @@ def warn_unsupported_settings(scene, view_layer, objects, log) -> None:
     render = scene.render
     if render.use_motion_blur:
         log.add("Motion Blur is not supported; rendered at the current frame without blur")
+    if render.use_freestyle:
+        log.add("Freestyle is not supported by Tempera; no lines are drawn")
     if view_layer is not None:
         _warn_view_layer(view_layer, log)
     cycles = getattr(scene, "cycles", None)
@@ -88,6 +90,10 @@ def _warn_collections(layer_collection, view_layer_name, log) -> None:
                     f"not supported; its objects render normally")
 
 
+def render_transparent(cycles) -> bool:
+    return bool(cycles.id_data.render.film_transparent)
+
+
 def _warn_light_paths(cycles, log) -> None:
     if cycles.blur_glossy > 0:
         log.add(f"Light Paths: Filter Glossy ({cycles.blur_glossy:g}) is not supported; "
@@ -96,5 +102,12 @@ def _warn_light_paths(cycles, log) -> None:
         if not getattr(cycles, name):
             log.add(f"Light Paths: turning {label} Caustics off is not supported; "
                     f"caustics are rendered")
+    if getattr(cycles, "film_transparent_glass", False) and render_transparent(cycles):
+        log.add("Film > Transparent Glass is not supported; glass is opaque in the alpha")
+    if getattr(cycles, "texture_limit_render", "OFF") != "OFF":
+        log.add(f"Simplify > Texture Limit ({cycles.texture_limit_render}) is not supported; "
+                f"textures render at full size")
+    if getattr(cycles, "use_fast_gi", False):
+        log.add("Fast GI Approximation is not supported; full global illumination is rendered")
     if getattr(cycles, "film_exposure", 1.0) != 1.0:
         log.add(f"Film > Exposure ({cycles.film_exposure:g}) is not supported; exposure 1 is used")
