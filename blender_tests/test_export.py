@@ -290,15 +290,26 @@ def test_only_what_renders_is_exported(scene, export):
     assert not bpy.data.objects["EyeHidden"].visible_get()
 
 
-def test_ray_visibility_warns(scene, export):
+def test_ray_visibility_and_holdout_become_triangle_flags(scene, export):
+    """Per-object ray visibility and Holdout are exported per triangle (_core.TRI_*), with no
+    warning; a scene where every object is plain exports no flags at all."""
+    from tempera import _core
+
     add_camera()
-    ob = add_mesh("Ghost")
-    ob.visible_camera = False
-    ob.visible_shadow = False
+    add_mesh("Plain")
+    assert export().triangle_flags is None
+    ghost = add_mesh("Ghost")
+    ghost.visible_camera = False
+    ghost.visible_shadow = False
+    held = add_mesh("Held")
+    held.is_holdout = True
     sd = export()
-    assert sd.num_triangles == 12
-    assert sd.warnings == ["object 'Ghost': ray visibility (visible_camera, visible_shadow off) "
-                           "is not supported; rendered visible to all rays"]
+    assert sd.warnings == []
+    by_name = {name: sd.triangle_flags[first:first + count] for name, first, count in sd.objects}
+    assert (by_name["Plain"] == _core.TRI_DEFAULT).all()
+    assert (by_name["Ghost"] == _core.TRI_DEFAULT & ~_core.TRI_VISIBLE_CAMERA
+            & ~_core.TRI_VISIBLE_SHADOW).all()
+    assert (by_name["Held"] == _core.TRI_DEFAULT | _core.TRI_HOLDOUT).all()
 
 
 def test_non_geometry_objects_are_skipped(scene, export):
