@@ -134,12 +134,13 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
         try:
             self._run(renderer, result, scene.render, timings)
             passes.finish_result(result, renderer, depsgraph.view_layer,
-                                 bpy.path.basename(bpy.data.filepath) or "untitled",
-                                 timings.export, border_region(scene.render, renderer.scene.width,
-                                                               renderer.scene.height),
+                                 border_region(scene.render, renderer.scene.width,
+                                               renderer.scene.height),
                                  trace=not timings.cancelled)
         finally:
             self.end_result(result)
+            passes.stamp_metadata(self, renderer, bpy.path.basename(bpy.data.filepath) or
+                                  "untitled", timings.export)
             timings.total = time.perf_counter() - start
             if bpy.app.background:
                 print(f"Tempera: {depsgraph.view_layer.name}, frame {scene.frame_current}: "

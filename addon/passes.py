@@ -139,20 +139,23 @@ def fill_result(result, passes: dict, region=None) -> None:
             target.rect.foreach_set(np.ascontiguousarray(image).reshape(-1))
 
 
-def stamp_metadata(result, metadata: dict) -> None:
-    """The render's settings and statistics into the result's stamp data, which Blender
-    writes into the EXR (and other formats' metadata) that F12 or `-f` saves."""
-    for key, value in metadata.items():
-        result.stamp_data_add_field(str(key), str(value))
-
-
-def finish_result(result, renderer, view_layer, scene_name: str, export_seconds: float,
-                  region=None, trace: bool = True) -> None:
-    """After the render, before end_result: passes and alpha (unless `trace` is off: a
-    cancelled render stops at once), and the stamp metadata."""
+def stamp_metadata(engine, renderer, scene_name: str, export_seconds: float) -> None:
+    """The render's settings and statistics (render.py's EXR metadata) into the final
+    result's stamp data, which Blender writes into the EXR that F12 or `-f` saves. Only the
+    final result's stamp reaches the file (measured in bpy 5.0: a field added to the
+    begin_result one is dropped), so this runs after end_result, on engine.get_result()."""
     from tempera.metadata import render_metadata
 
+    result = engine.get_result()
+    metadata = render_metadata(renderer, renderer.stats(), scene_name, export_seconds)
+    for key, value in metadata.items():
+        if key != "Software":  # Blender's own field names the program that saved the file
+            result.stamp_data_add_field(str(key), str(value))
+
+
+def finish_result(result, renderer, view_layer, region=None, trace: bool = True) -> None:
+    """After the render, before end_result: passes and alpha (unless `trace` is off: a
+    cancelled render stops at once)."""
     if trace:
         passes = compute_passes(renderer.scene, view_layer, seed=renderer.settings.seed)
         fill_result(result, passes, region)
-    stamp_metadata(result, render_metadata(renderer, renderer.stats(), scene_name, export_seconds))
