@@ -146,6 +146,10 @@ def parse_args(argv, scene_from_blender: bool):
     mlt.add_argument("--write-levels", metavar="PATH",
                      help="remlt: also write each level's own estimate, PATH with _level<k> "
                           "before the extension (.exr, or .png through the display transform)")
+    # Passes and denoising (addon/passes.py, tempera/denoise.py).
+    p.add_argument("--denoise", action="store_true",
+                   help="denoise the image with Intel Open Image Denoise (pip pyoidn), guided "
+                        "by the albedo and normal passes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     check_option_values(args)
@@ -352,9 +356,18 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     stats = renderer.stats()
     metadata = render_metadata(renderer, stats, blend_name, export_seconds)
     # Render passes and the film's alpha (addon/passes.py), then denoising (tempera/denoise.py).
-    passes = compute_passes(renderer.scene, bpy.context.view_layer, seed=settings.seed)
+    passes = compute_passes(renderer.scene, bpy.context.view_layer, seed=settings.seed,
+                            guides=args.denoise)
     if "Alpha" in passes:
         snap.image[..., 3] = passes.pop("Alpha")[..., 0]
+    if args.denoise:
+        from tempera.denoise import DenoiserMissing, denoise
+        try:
+            snap.image[..., :3] = denoise(snap.image, passes["Denoising Albedo"],
+                                          passes["Denoising Normal"])
+        except DenoiserMissing as e:
+            fail(str(e))
+        metadata["tempera:denoised"] = "oidn"
     if stats.get("message"):
         warn(stats["message"])
     pngs = [p for p in (args.output or []) + [args.write_levels or ""] if p.lower().endswith(".png")]

@@ -103,12 +103,14 @@ def needs_alpha(data) -> bool:
                 or (flags is not None and not (flags & _core.TRI_VISIBLE_CAMERA).all()))
 
 
-def compute_passes(native_scene, view_layer, seed: int = 0) -> dict:
-    """The requested data passes and 'Alpha' (when it can differ from 1), top row first;
-    {} when none is needed."""
+def compute_passes(native_scene, view_layer, seed: int = 0, guides: bool = False) -> dict:
+    """The requested data passes and 'Alpha' (when it can differ from 1), top row first,
+    with the denoiser's guides if asked; {} when none is needed."""
     from tempera.passes import trace_passes
 
     names = requested_passes(view_layer) if view_layer is not None else []
+    if guides:
+        names = list(dict.fromkeys(names + list(DENOISING_PASSES)))
     if not names and not needs_alpha(native_scene.data):
         return {}
     out = trace_passes(native_scene, seed=seed)
