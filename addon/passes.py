@@ -158,6 +158,30 @@ def stamp_metadata(engine, renderer, scene_name: str, export_seconds: float) -> 
 def finish_result(result, renderer, view_layer, region=None, trace: bool = True) -> None:
     """After the render, before end_result: passes and alpha (unless `trace` is off: a
     cancelled render stops at once)."""
-    if trace:
-        passes = compute_passes(renderer.scene, view_layer, seed=renderer.settings.seed)
-        fill_result(result, passes, region)
+    if not trace:
+        return
+    scene = view_layer.id_data
+    denoising = bool(getattr(getattr(scene, "tempera", None), "use_denoising", False))
+    passes = compute_passes(renderer.scene, view_layer, seed=renderer.settings.seed,
+                            guides=denoising)
+    if denoising:
+        _denoise_combined(result, passes, region)
+    fill_result(result, {k: v for k, v in passes.items()
+                         if k == "Alpha" or k in requested_passes(view_layer)}, region)
+
+
+def _denoise_combined(result, passes: dict, region) -> None:
+    """The Combined pass through Open Image Denoise, guided by the (full-frame) passes."""
+    from tempera.denoise import denoise
+
+    combined = result.layers[0].passes["Combined"]
+    h, w = result.resolution_y, result.resolution_x
+    pixels = np.empty(h * w * 4, np.float32)
+    combined.rect.foreach_get(pixels)
+    pixels = pixels.reshape(h, w, 4)
+    albedo, normal = passes["Denoising Albedo"][::-1], passes["Denoising Normal"][::-1]
+    if region is not None:
+        x0, y0, x1, y1 = region
+        albedo, normal = albedo[y0:y1, x0:x1], normal[y0:y1, x0:x1]
+    pixels[..., :3] = denoise(pixels, albedo, normal)
+    combined.rect.foreach_set(pixels.reshape(-1))

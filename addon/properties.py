@@ -87,6 +87,12 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
         description="How samples reach pixels. The filter's shape and width are Cycles' "
                     "(Film > Pixel Filter: Blackman-Harris, Filter Size)")
 
+    use_denoising: BoolProperty(
+        name="Denoise", default=False,
+        description="Denoise the final image with Intel Open Image Denoise (pip pyoidn), "
+                    "guided by albedo and normal passes. Biased; on a Metropolis image it "
+                    "removes less noise, whose correlated blotches it reads as detail")
+
     # Metropolis (PSSMLT, REMLT)
     levels: IntProperty(
         name="Levels", default=4, min=1, soft_max=8, max=32,

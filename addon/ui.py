@@ -74,6 +74,7 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         col.prop(props, "seed")
         col.prop(props, "use_animated_seed")
         layout.prop(props, "pixel_filter")
+        layout.prop(props, "use_denoising")
 
 
 class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):

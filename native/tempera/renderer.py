@@ -178,6 +178,10 @@ class Renderer:
         settings.validate()
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
+            # Tempera's own limit replaces all of Cycles' Light Paths limits.
+            for name in ("diffuse_bounces", "glossy_bounces", "transmission_bounces",
+                         "transparent_bounces"):
+                data.light_paths.pop(name, None)
         self.settings = settings
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
