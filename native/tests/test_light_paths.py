@@ -9,6 +9,7 @@ from tempera import Lobe, Material, _core
 from tempera.native_scene import NativeScene
 from tempera.passes import trace_passes
 from tempera.renderer import Renderer, RenderSettings
+from test_analytic import image_mean_and_se as mean_and_se
 
 K_SIGMA = 4.5
 
@@ -16,14 +17,6 @@ K_SIGMA = 4.5
 def render(data, spp=64, seed=3):
     r = Renderer(data, RenderSettings(spp=spp, seed=seed, threads=2))
     return r.run()
-
-
-def mean_and_se(snap, mask=None):
-    img, var = snap.image[..., :3], snap.variance
-    if mask is not None:
-        img, var = img[mask], var[mask]
-    img, var = img.reshape(-1, 3), var.reshape(-1, 3)
-    return img.mean(axis=0), np.sqrt(var.sum(axis=0)) / len(img)
 
 
 def shell(lobe_kind, bounces=8, **light_paths):
