@@ -77,6 +77,17 @@ def warn_unsupported_passes(view_layer, log) -> None:
                 f"{'es are' if len(missing) > 1 else ' is'} not supported; not written")
 
 
+def level_passes(scene) -> list:
+    """Metropolis with Level Passes on: 'Level 0' (the sharp target) ... one per level."""
+    props = getattr(scene, "tempera", None)
+    if props is None or not props.use_level_passes or props.algorithm not in ('PSSMLT', 'REMLT'):
+        return []
+    from tempera import mlt
+
+    from .settings import render_settings
+    return [f"Level {k}" for k in range(len(mlt.ladder(render_settings(props))))]
+
+
 def register_passes(engine, scene, view_layer) -> None:
     """RenderEngine.update_render_passes: the compositor's sockets for the passes written."""
     engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", 'COLOR')
@@ -84,6 +95,8 @@ def register_passes(engine, scene, view_layer) -> None:
         channels, ids = DATA_PASSES[name]
         kind = 'COLOR' if name == "Denoising Albedo" else PASS_TYPES[channels]
         engine.register_pass(scene, view_layer, name, channels, ids, kind)
+    for name in level_passes(scene):
+        engine.register_pass(scene, view_layer, name, 3, "RGB", 'COLOR')
 
 
 def add_passes(engine, view_layer) -> None:
@@ -91,6 +104,8 @@ def add_passes(engine, view_layer) -> None:
     for name in requested_passes(view_layer):
         channels, ids = DATA_PASSES[name]
         engine.add_pass(name, channels, ids, layer=view_layer.name)
+    for name in level_passes(view_layer.id_data):
+        engine.add_pass(name, 3, "RGB", layer=view_layer.name)
 
 
 def needs_alpha(data) -> bool:
@@ -166,8 +181,11 @@ def finish_result(result, renderer, view_layer, region=None, trace: bool = True)
                             guides=denoising)
     if denoising:
         _denoise_combined(result, passes, region)
-    fill_result(result, {k: v for k, v in passes.items()
-                         if k == "Alpha" or k in requested_passes(view_layer)}, region)
+    passes = {k: v for k, v in passes.items() if k == "Alpha" or k in requested_passes(view_layer)}
+    levels = renderer.level_images() if level_passes(scene) else None
+    if levels is not None:
+        passes.update({f"Level {k}": image for k, image in enumerate(levels)})
+    fill_result(result, passes, region)
 
 
 def _denoise_combined(result, passes: dict, region) -> None:

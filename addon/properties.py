@@ -93,6 +93,11 @@ class TemperaRenderSettings(bpy.types.PropertyGroup):
                     "guided by albedo and normal passes. Biased; on a Metropolis image it "
                     "removes less noise, whose correlated blotches it reads as detail")
 
+    use_level_passes: BoolProperty(
+        name="Level Passes", default=False,
+        description="Metropolis: each level's own image as a render pass (Level 0 is the "
+                    "sharp target), for the compositor and multilayer EXRs; one film per level")
+
     # Metropolis (PSSMLT, REMLT)
     levels: IntProperty(
         name="Levels", default=4, min=1, soft_max=8, max=32,

@@ -21,6 +21,7 @@ def scene_settings(props, frame: int = 0) -> dict:
     if props.use_cycles_bounces:
         values["max_bounces"] = None  # the exporter reads Cycles' max_bounces
     values["pixel_filter"] = props.pixel_filter.lower()
+    values["level_images"] = bool(getattr(props, "use_level_passes", False))
     if props.use_animated_seed:
         values["seed"] += frame
     return values

@@ -91,6 +91,7 @@ class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         props = context.scene.tempera
+        layout.prop(props, "use_level_passes")
         if props.algorithm == 'REMLT':
             col = layout.column(align=True)
             col.prop(props, "levels")

@@ -104,3 +104,18 @@ def test_transparent_film_alpha_in_the_engine_and_render_py(tmp_path):
     assert cli.returncode == 0, cli.stderr
     cli_alpha = read_exr(str(tmp_path / "cli.exr"))[0][..., 3]
     assert np.array_equal(cli_alpha, alpha)
+
+
+def test_metropolis_level_passes(tmp_path):
+    """Level Passes: each REMLT level's image is a pass of the F12 EXR, and level 0 is the
+    sharp target's estimate (close to Combined, which combines all levels)."""
+    scene = open_small_cornell(algorithm='REMLT', levels=3, use_level_passes=True, samples=8)
+    exr_output(scene, tmp_path / "levels.exr")
+    scene.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
+    bpy.ops.render.render(write_still=True)
+    parts = read_multilayer_exr(tmp_path / "levels.exr")
+    names = {key.split(".", 1)[1] for key in parts}
+    assert {"Level 0", "Level 1", "Level 2"} <= names, names
+    combined = next(v for k, v in parts.items() if k.endswith("Combined"))[..., :3].mean()
+    level0 = next(v for k, v in parts.items() if k.endswith("Level 0")).mean()
+    assert level0 == pytest.approx(combined, rel=0.2)
