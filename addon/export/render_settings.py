@@ -27,6 +27,7 @@ def light_path_settings(scene) -> dict:
     # (and Cycles') is off; a scene that sets it renders clamped, as Cycles would.
     out["clamp_direct"] = max(float(cycles.sample_clamp_direct), 0.0)
     out["clamp_indirect"] = max(float(cycles.sample_clamp_indirect), 0.0)
+    out["exposure"] = max(float(getattr(cycles, "film_exposure", 1.0)), 0.0)
     return out
 
 
@@ -109,5 +110,3 @@ def _warn_light_paths(cycles, log) -> None:
                 f"textures render at full size")
     if getattr(cycles, "use_fast_gi", False):
         log.add("Fast GI Approximation is not supported; full global illumination is rendered")
-    if getattr(cycles, "film_exposure", 1.0) != 1.0:
-        log.add(f"Film > Exposure ({cycles.film_exposure:g}) is not supported; exposure 1 is used")

@@ -16,7 +16,8 @@ void bind_light_paths(nb::module_& m) {
         .def_rw("transparent_bounces", &LightPaths::transparent_bounces)
         .def_rw("clamp_direct", &LightPaths::clamp_direct)
         .def_rw("clamp_indirect", &LightPaths::clamp_indirect)
-        .def_rw("film_transparent", &LightPaths::film_transparent);
+        .def_rw("film_transparent", &LightPaths::film_transparent)
+        .def_rw("exposure", &LightPaths::exposure);
     m.attr("TRI_VISIBLE_CAMERA") = int(kTriVisibleCamera);
     m.attr("TRI_VISIBLE_DIFFUSE") = int(kTriVisibleDiffuse);
     m.attr("TRI_VISIBLE_GLOSSY") = int(kTriVisibleGlossy);

@@ -22,6 +22,9 @@ struct LightPaths {
     float clamp_indirect = 0.f;
     // Film > Transparent: the world seen by camera rays (through pass-throughs) is held out.
     bool film_transparent = false;
+    // Film > Exposure: every path's radiance is scaled by it as it reaches the film (after
+    // clamping, as Cycles scales its film).
+    float exposure = 1.f;
 };
 
 // How a sampled BSDF direction scattered, in Cycles' bounce types.

@@ -284,9 +284,10 @@ int Wavefront::occlusion_done(const int32_t* occluded, int m) {
     for (int j = 0; j < count; ++j)
         if (occluded[j] != 0) paths_[shadow_slot_[j]].radiance += shadow_value_[j];  // -1: clear
     num_shadow_ = 0;
+    const float exposure = scene_.light_paths.exposure;
     for (int slot : finished_) {
         stats_.paths += 1;
-        source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance);
+        source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance * exposure);
     }
     restart_.swap(finished_);
     finished_.clear();

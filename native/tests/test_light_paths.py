@@ -144,3 +144,11 @@ def test_data_passes_see_the_first_surface():
     np.testing.assert_allclose(passes["Normal"][12, 12], (0, 0, 1), atol=1e-5)
     assert passes["Position"][12, 12, 2] == pytest.approx(1.0, abs=1e-4)
     np.testing.assert_allclose(passes["Denoising Albedo"][12, 12], (0.8,) * 3, atol=1e-6)
+
+
+def test_film_exposure_scales_the_image():
+    """Film > Exposure multiplies every path's radiance (after clamping)."""
+    data = shell("diffuse", bounces=2)
+    base = render(data, spp=8).image[..., :3]
+    data = shell("diffuse", bounces=2, exposure=2.5)
+    np.testing.assert_allclose(render(data, spp=8).image[..., :3], 2.5 * base, rtol=1e-5)
