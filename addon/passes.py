@@ -19,6 +19,11 @@ DATA_PASS_FLAGS = {
     "use_pass_uv": "UV",
     "use_pass_object_index": "IndexOB",
     "use_pass_material_index": "IndexMA",
+    "use_pass_emit": "Emit",
+    "use_pass_environment": "Env",
+    "use_pass_diffuse_color": "DiffCol",
+    "use_pass_glossy_color": "GlossCol",
+    "use_pass_transmission_color": "TransCol",
 }
 # Cycles' view layer setting for the denoiser's guides.
 DENOISING_PASSES = ("Denoising Normal", "Denoising Albedo")
@@ -26,14 +31,12 @@ DENOISING_PASSES = ("Denoising Normal", "Denoising Albedo")
 # Passes a view layer may ask for that Tempera does not write (warned, left out).
 LIGHT_PASS_FLAGS = {
     "use_pass_mist": "Mist", "use_pass_vector": "Vector",
-    "use_pass_emit": "Emission", "use_pass_environment": "Environment",
     "use_pass_ambient_occlusion": "Ambient Occlusion", "use_pass_shadow": "Shadow",
     "use_pass_diffuse_direct": "Diffuse Direct", "use_pass_diffuse_indirect": "Diffuse Indirect",
-    "use_pass_diffuse_color": "Diffuse Color", "use_pass_glossy_direct": "Glossy Direct",
-    "use_pass_glossy_indirect": "Glossy Indirect", "use_pass_glossy_color": "Glossy Color",
+    "use_pass_glossy_direct": "Glossy Direct",
+    "use_pass_glossy_indirect": "Glossy Indirect",
     "use_pass_transmission_direct": "Transmission Direct",
     "use_pass_transmission_indirect": "Transmission Indirect",
-    "use_pass_transmission_color": "Transmission Color",
     "use_pass_cryptomatte_object": "Cryptomatte Object",
     "use_pass_cryptomatte_material": "Cryptomatte Material",
     "use_pass_cryptomatte_asset": "Cryptomatte Asset",
@@ -93,7 +96,8 @@ def register_passes(engine, scene, view_layer) -> None:
     engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", 'COLOR')
     for name in requested_passes(view_layer):
         channels, ids = DATA_PASSES[name]
-        kind = 'COLOR' if name == "Denoising Albedo" else PASS_TYPES[channels]
+        kind = ('COLOR' if name in ("Denoising Albedo", "Emit", "Env", "DiffCol", "GlossCol",
+                                    "TransCol") else PASS_TYPES[channels])
         engine.register_pass(scene, view_layer, name, channels, ids, kind)
     for name in level_passes(scene):
         engine.register_pass(scene, view_layer, name, 3, "RGB", 'COLOR')

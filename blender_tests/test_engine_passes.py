@@ -43,14 +43,14 @@ def test_f12_exr_has_the_passes_and_the_render_metadata(tmp_path):
     scene = open_small_cornell()
     layer = scene.view_layers[0]
     layer.use_pass_z = layer.use_pass_normal = layer.use_pass_position = True
-    layer.use_pass_emit = True   # not supported: warned, not written
+    layer.use_pass_diffuse_direct = True   # not supported: warned, not written
     exr_output(scene, tmp_path / "f12.exr")
     scene.render.image_settings.media_type = "MULTI_LAYER_IMAGE"
     bpy.ops.render.render(write_still=True)
     parts = read_multilayer_exr(tmp_path / "f12.exr")
     names = {key.split(".", 1)[1] for key in parts}
     assert {"Combined", "Depth", "Normal", "Position"} <= names, names
-    assert "Emit" not in names
+    assert "DiffDir" not in names and "Diffuse Direct" not in names
     depth = next(v for k, v in parts.items() if k.endswith("Depth"))
     # The Cornell box fills the frame: every pixel sees a wall a few metres away.
     assert np.all((depth > 0.1) & (depth < 100))

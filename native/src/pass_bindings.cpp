@@ -71,6 +71,11 @@ void bind_passes(nb::module_& m, SceneOf scene_of) {
             put("position", p.position, 3);
             put("uv", p.uv, 2);
             put("albedo", p.albedo, 3);
+            put("emission", p.emission, 3);
+            put("environment", p.environment, 3);
+            put("diffuse_color", p.diffuse_color, 3);
+            put("glossy_color", p.glossy_color, 3);
+            put("transmission_color", p.transmission_color, 3);
             d["first_triangle"] = nb::cast(view(p.first_triangle, h, w, 1),
                                            nb::rv_policy::reference_internal, nb::find(&t));
             return d;

@@ -1,7 +1,9 @@
 #include "passes.h"
 
+#include <limits>
 #include <stdexcept>
 
+#include "lights.h"
 #include "material.h"
 #include "offset_ray.h"
 #include "shading_point.h"
@@ -26,6 +28,8 @@ PassTracer::PassTracer(const Scene& scene, uint64_t seed, std::vector<float> hol
     position.assign(3 * n, 0.0);
     uv.assign(2 * n, 0.0);
     albedo.assign(3 * n, 0.0);
+    for (auto* v : {&emission, &environment, &diffuse_color, &glossy_color, &transmission_color})
+        v->assign(3 * n, 0.0);
     first_triangle.assign(n, -1);
     ray_o_.resize(3 * n);
     ray_d_.resize(3 * n);
@@ -88,6 +92,13 @@ void PassTracer::record_surface(const RayState& s, const SurfaceHit& hit, const 
     if (first_triangle[p] < 0) first_triangle[p] = hit.triangle;
 }
 
+void PassTracer::add3(std::vector<double>& v, int pixel, const Vec3& value, float weight) {
+    size_t p = 3 * size_t(pixel);
+    v[p] += double(weight) * value.x;
+    v[p + 1] += double(weight) * value.y;
+    v[p + 2] += double(weight) * value.z;
+}
+
 int PassTracer::intersect_done(const int32_t* prim, int n) {
     int count = std::min(n, num_rays_);
     num_rays_ = 0;
@@ -101,8 +112,17 @@ int PassTracer::intersect_done(const int32_t* prim, int n) {
             hit = reconstruct_hit(scene_, tri, o, d);
             if (!(s.travelled + hit.t <= s.clip)) tri = -1;  // beyond clip end: the world
         }
+        if (scene_.has_lamps()) {  // lamps the camera sees on this segment
+            float t_max = tri >= 0 ? hit.t : std::numeric_limits<float>::infinity();
+            Vec3 o0 = o - d * s.travelled;
+            add3(emission, s.pixel, lamp_emission_along_ray(scene_, o0, d, t_max + s.travelled,
+                                                            true, tri < 0, 0.f, s.travelled),
+                 s.throughput);
+        }
         if (tri < 0) {  // the background: held out on a transparent film
             if (transparent_film) held[size_t(s.pixel)] += s.throughput;
+            if (scene_.environment.visible(kWorldVisibleCamera))
+                add3(environment, s.pixel, scene_.environment.radiance(d), s.throughput);
             continue;
         }
         uint8_t flags = scene_.triangle_flags ? scene_.triangle_flags[tri] : kTriDefault;
@@ -128,13 +148,26 @@ int PassTracer::intersect_done(const int32_t* prim, int n) {
             }
             // A pass-through's weight is its colour's average (Cycles' transparency); the
             // albedo sums the other lobes' colours (the denoiser's guide).
+            Vec3 by_type[3] = {Vec3(0.f), Vec3(0.f), Vec3(0.f)};
             for (int k = 0; k < num; ++k) {
                 const Lobe& l = lobes[k];
                 if (l.kind == LobeKind::Transparent)
                     pass += (l.color.x + l.color.y + l.color.z) / 3.f;
                 else if (l.kind != LobeKind::Coat && l.kind != LobeKind::Sheen)
                     alb += l.color;
+                switch (l.kind) {
+                    case LobeKind::Diffuse: case LobeKind::Plastic: by_type[0] += l.color; break;
+                    case LobeKind::Glossy: case LobeKind::Metal: by_type[1] += l.color; break;
+                    case LobeKind::Glass: case LobeKind::Translucent: by_type[2] += l.color; break;
+                    default: break;
+                }
             }
+            // Every surface on the camera's chain, by the share that reaches it (the lobe
+            // colours already hold their mix weights; a holdout's share has no lobes).
+            add3(diffuse_color, s.pixel, by_type[0], s.throughput);
+            add3(glossy_color, s.pixel, by_type[1], s.throughput);
+            add3(transmission_color, s.pixel, by_type[2], s.throughput);
+            add3(emission, s.pixel, mat.emission, s.throughput * (1.f - hold));
             pass = std::min(std::max(pass, 0.f), 1.f - hold);
             alb = Vec3(std::min(alb.x, 1.f), std::min(alb.y, 1.f), std::min(alb.z, 1.f));
         }

@@ -38,6 +38,9 @@ class PassTracer {
     // (hits): depth along the view axis, shading normal, position, UV, albedo; the first
     // triangle a sample of the pixel hit (-1: none).
     std::vector<double> held, hits, depth, normal, position, uv, albedo;
+    // Over all samples (divided by rounds): the emission the camera sees (surfaces and
+    // lamps), the world it sees, and the first surface's lobe colours by Cycles' type.
+    std::vector<double> emission, environment, diffuse_color, glossy_color, transmission_color;
     std::vector<int32_t> first_triangle;
 
   private:
@@ -53,6 +56,7 @@ class PassTracer {
     void push(const RayState& s, const Vec3& o, const Vec3& d);
     void record_surface(const RayState& s, const SurfaceHit& hit, const Vec3& d,
                         const Vec3& albedo);
+    static void add3(std::vector<double>& v, int pixel, const Vec3& value, float weight);
 
     const Scene& scene_;
     PixelFilter filter_;

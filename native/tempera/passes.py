@@ -1,6 +1,7 @@
 """Data passes and the film's alpha from camera rays of their own (native/src/passes.h):
-Alpha, Depth, Normal, Position, UV, Object and Material Index, and the denoiser's Albedo
-and Normal guides. Cheap beside the render (primary rays only, a few per pixel), the same
+Alpha, Depth, Normal, Position, UV, Object and Material Index, the denoiser's Albedo and
+Normal guides, and the passes a camera ray's first surface decides: Emission, Environment
+and the Diffuse, Glossy and Transmission Color. Cheap beside the render (primary rays only, a few per pixel), the same
 for every integrator, and noise-free in the lighting.
 
 The names are Blender's render pass names (RenderEngine.add_pass / the compositor's).
@@ -21,7 +22,15 @@ DATA_PASSES = {
     "IndexMA": (1, "X"),
     "Denoising Albedo": (3, "RGB"),
     "Denoising Normal": (3, "XYZ"),
+    "Emit": (3, "RGB"),
+    "Env": (3, "RGB"),
+    "DiffCol": (3, "RGB"),
+    "GlossCol": (3, "RGB"),
+    "TransCol": (3, "RGB"),
 }
+# Sums over every sample (the others average over the samples that saw a surface).
+PER_SAMPLE = {"Emit": "emission", "Env": "environment", "DiffCol": "diffuse_color",
+              "GlossCol": "glossy_color", "TransCol": "transmission_color"}
 # Cycles' Depth where a pixel sees no surface.
 BACKGROUND_DEPTH = 1e10
 DEFAULT_SAMPLES = 16  # rays per pixel: alpha's standard error at an edge is below 1/8
@@ -62,6 +71,8 @@ def _finish(sums: dict, rounds: int, data) -> dict:
     uv[..., 2] = seen
     out["UV"] = uv
     out["Denoising Albedo"] = np.asarray(sums["albedo"]) * inv[..., None]
+    for name, key in PER_SAMPLE.items():
+        out[name] = np.asarray(sums[key]) / rounds
     ob_index, ma_index = _index_tables(data)
     first = np.asarray(sums["first_triangle"])
     hit = first >= 0

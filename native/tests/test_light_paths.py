@@ -152,3 +152,17 @@ def test_film_exposure_scales_the_image():
     base = render(data, spp=8).image[..., :3]
     data = shell("diffuse", bounces=2, exposure=2.5)
     np.testing.assert_allclose(render(data, spp=8).image[..., :3], 2.5 * base, rtol=1e-5)
+
+
+def test_first_surface_light_and_colour_passes():
+    """Emit (what the camera sees emitted), Env (the world it sees) and the Color passes
+    (the first surface's lobe colours by type), averaged over each pixel's samples."""
+    data = blocker_scene()
+    data.camera = A.camera((0, 0, 3), (0, 0, 0), size=24, fov_half_tan=1.0)
+    passes = trace_passes(NativeScene(data), samples=4)
+    np.testing.assert_allclose(passes["DiffCol"][12, 12], (0.8,) * 3, atol=1e-6)
+    np.testing.assert_allclose(passes["GlossCol"][12, 12], 0.0, atol=1e-7)
+    np.testing.assert_allclose(passes["Env"][0, 0], (0.5,) * 3, atol=1e-6)
+    np.testing.assert_allclose(passes["Env"][12, 12], 0.0, atol=1e-7)
+    shell_passes = trace_passes(NativeScene(shell("diffuse")), samples=2)
+    np.testing.assert_allclose(shell_passes["Emit"], 1.0, atol=1e-6)
