@@ -4,6 +4,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <memory>
+#include <utility>
 
 #include "passes.h"
 
@@ -64,18 +65,13 @@ void bind_passes(nb::module_& m, SceneOf scene_of) {
             auto put = [&](const char* name, const std::vector<double>& v, int c) {
                 d[name] = nb::cast(view(v, h, w, c), nb::rv_policy::reference_internal, nb::find(&t));
             };
-            put("held", p.held, 1);
-            put("hits", p.hits, 1);
-            put("depth", p.depth, 1);
-            put("normal", p.normal, 3);
-            put("position", p.position, 3);
-            put("uv", p.uv, 2);
-            put("albedo", p.albedo, 3);
-            put("emission", p.emission, 3);
-            put("environment", p.environment, 3);
-            put("diffuse_color", p.diffuse_color, 3);
-            put("glossy_color", p.glossy_color, 3);
-            put("transmission_color", p.transmission_color, 3);
+            const std::pair<const char*, const std::vector<double>*> sums[] = {
+                {"held", &p.held}, {"hits", &p.hits}, {"depth", &p.depth},
+                {"normal", &p.normal}, {"position", &p.position}, {"uv", &p.uv},
+                {"albedo", &p.albedo}, {"emission", &p.emission},
+                {"environment", &p.environment}, {"diffuse_color", &p.diffuse_color},
+                {"glossy_color", &p.glossy_color}, {"transmission_color", &p.transmission_color}};
+            for (const auto& [name, v] : sums) put(name, *v, int(v->size() / size_t(h * w)));
             d["first_triangle"] = nb::cast(view(p.first_triangle, h, w, 1),
                                            nb::rv_policy::reference_internal, nb::find(&t));
             return d;
