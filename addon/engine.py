@@ -133,10 +133,9 @@ class TemperaRenderEngine(bpy.types.RenderEngine):
         self._result_given = True
         try:
             self._run(renderer, result, scene.render, timings)
-            passes.finish_result(result, renderer, depsgraph.view_layer,
-                                 border_region(scene.render, renderer.scene.width,
-                                               renderer.scene.height),
-                                 trace=not timings.cancelled)
+            region = border_region(scene.render, renderer.scene.width, renderer.scene.height)
+            self._warn(passes.finish_result(result, renderer, depsgraph.view_layer, region,
+                                            trace=not timings.cancelled))
         finally:
             self.end_result(result)
             passes.stamp_metadata(self, renderer, bpy.path.basename(bpy.data.filepath) or

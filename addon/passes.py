@@ -174,22 +174,28 @@ def stamp_metadata(engine, renderer, scene_name: str, export_seconds: float) -> 
             result.stamp_data_add_field(str(key), str(value))
 
 
-def finish_result(result, renderer, view_layer, region=None, trace: bool = True) -> None:
+def finish_result(result, renderer, view_layer, region=None, trace: bool = True) -> list:
     """After the render, before end_result: passes and alpha (unless `trace` is off: a
-    cancelled render stops at once)."""
+    cancelled render stops at once). Returns warnings for the user (a missing denoiser)."""
+    warnings = []
     if not trace:
-        return
+        return warnings
     scene = view_layer.id_data
     denoising = bool(getattr(getattr(scene, "tempera", None), "use_denoising", False))
     passes = compute_passes(renderer.scene, view_layer, seed=renderer.settings.seed,
                             guides=denoising)
     if denoising:
-        _denoise_combined(result, passes, region)
+        from tempera.denoise import DenoiserMissing
+        try:
+            _denoise_combined(result, passes, region)
+        except DenoiserMissing as error:
+            warnings.append(f"{error}; the image is not denoised")
     passes = {k: v for k, v in passes.items() if k == "Alpha" or k in requested_passes(view_layer)}
     levels = renderer.level_images() if level_passes(scene) else None
     if levels is not None:
         passes.update({f"Level {k}": image for k, image in enumerate(levels)})
     fill_result(result, passes, region)
+    return warnings
 
 
 def _denoise_combined(result, passes: dict, region) -> None:

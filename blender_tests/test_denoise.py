@@ -1,5 +1,5 @@
 """render.py --denoise: Open Image Denoise with the albedo and normal guides lowers a noisy
-path-traced image's error against a converged one; without pyoidn it fails clearly."""
+path-traced image's error against a converged one."""
 import subprocess
 import sys
 

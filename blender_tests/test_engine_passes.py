@@ -119,3 +119,18 @@ def test_metropolis_level_passes(tmp_path):
     combined = next(v for k, v in parts.items() if k.endswith("Combined"))[..., :3].mean()
     level0 = next(v for k, v in parts.items() if k.endswith("Level 0")).mean()
     assert level0 == pytest.approx(combined, rel=0.2)
+
+
+def test_engine_denoise_setting(tmp_path):
+    """Denoise on: F12's Combined is the denoised image (smoother: lower pixel-to-pixel
+    variation than the same render without it), finite, alpha kept."""
+    pytest.importorskip("pyoidn")
+    images = {}
+    for denoise in (False, True):
+        scene = open_small_cornell(use_denoising=denoise)
+        exr_output(scene, tmp_path / f"d{denoise}.exr")
+        bpy.ops.render.render(write_still=True)
+        images[denoise] = read_exr(str(tmp_path / f"d{denoise}.exr"))[0]
+    rough = {k: np.abs(np.diff(v[..., :3], axis=1)).mean() for k, v in images.items()}
+    assert np.isfinite(images[True]).all() and np.all(images[True][..., 3] == 1.0)
+    assert rough[True] < 0.8 * rough[False], rough
