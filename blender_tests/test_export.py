@@ -432,12 +432,16 @@ def test_plain_principled_is_one_plastic_lobe(scene, export):
 
 def test_principled_layers_are_lobes_top_to_bottom(scene, export):
     mat = principled("Layered", Roughness=0.25, Coat_Weight=0.5, Coat_Roughness=0.1,
-                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2)
+                     Coat_IOR=1.6, Coat_Tint=(0.9, 0.8, 0.7, 1), Sheen_Weight=0.2,
+                     Sheen_Roughness=0.3, Sheen_Tint=(0.9, 0.9, 0.5, 1))
     m, warnings = export_material(export, mat)
-    assert warnings == ["material 'Layered': Principled BSDF 'Principled BSDF' input 'Sheen "
-                        "Weight' = 0.2 is not supported; rendered without sheen"]
-    assert [lobe.kind for lobe in m.lobes] == ['coat', 'plastic']
-    coat, plastic = m.lobes
+    assert warnings == []
+    assert [lobe.kind for lobe in m.lobes] == ['sheen', 'coat', 'plastic']
+    sheen, coat, plastic = m.lobes
+    assert (sheen.weight, sheen.roughness) == pytest.approx((0.2, 0.3))
+    assert sheen.color == pytest.approx((0.9, 0.9, 0.5))
+    assert len({lobe.group for lobe in m.lobes}) == 1   # one node: the layers cover its lobes
+    assert sheen.normal is None and coat.normal is None  # no Coat Normal: the BSDF's normal
     assert (coat.weight, coat.roughness, coat.ior) == pytest.approx((0.5, 0.1, 1.6))
     assert coat.color == pytest.approx((0.9, 0.8, 0.7))
     assert plastic.multiscatter          # the default distribution is Multiscatter GGX
@@ -784,7 +788,12 @@ def test_world_environment_texture_and_mapping(scene, export):
     assert not w.visible_camera and w.visible_diffuse
 
 
-def test_world_sky_texture_and_mixed_visibility_warn(scene, export):
+def test_world_sky_texture_is_baked_and_visibility_is_per_ray_type(scene, export, monkeypatch):
+    """The Sky Texture is baked from Cycles (blender_tests/test_sky_cycles.py compares the
+    renders); each ray type's visibility is honoured without a warning. A Light Path node in
+    a baked world warns: the bake sees it as camera rays do."""
+    from addon.export import world_bake
+    monkeypatch.setattr(world_bake, "BAKE_WIDTH", 128)     # a small bake: this is the export
     add_camera()
     scene.world = world = bpy.data.worlds.new("Sky")
     tree = world.node_tree
@@ -792,9 +801,19 @@ def test_world_sky_texture_and_mixed_visibility_warn(scene, export):
     tree.links.new(sky.outputs['Color'], tree.nodes["Background"].inputs['Color'])
     world.cycles_visibility.glossy = False
     sd = export()
-    assert any("'Sky Texture'" in w and "not supported" in w for w in sd.warnings)
-    assert any("differs between diffuse, glossy and transmission" in w for w in sd.warnings)
-    assert sd.world.visible_glossy
+    assert sd.warnings == []
+    assert sd.world.texture is not None and sd.world.texture.width == 128
+    assert sd.world.sun is not None and sd.world.sun.half_angle == pytest.approx(sky.sun_size / 2)
+    assert not sd.world.visible_glossy and sd.world.visible_diffuse and sd.world.visible_transmission
+    path = tree.nodes.new('ShaderNodeLightPath')
+    mix = tree.nodes.new('ShaderNodeMixRGB')
+    tree.links.new(path.outputs['Is Camera Ray'], mix.inputs['Fac'])
+    tree.links.new(sky.outputs['Color'], mix.inputs['Color1'])
+    tree.links.new(mix.outputs['Color'], tree.nodes["Background"].inputs['Color'])
+    # The warning comes before the bake, which need not run again here.
+    monkeypatch.setattr(world_bake, "_bake", lambda *args: (sd.world.texture, None))
+    sd = export()
+    assert any("'Light Path'" in w and "camera rays" in w for w in sd.warnings)
 
 
 def test_no_world_is_black_and_max_bounces(scene, export):

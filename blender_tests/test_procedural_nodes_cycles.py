@@ -71,17 +71,13 @@ def wave_material():
     return mat
 
 
-def noise_bump_material():
-    # Low frequency on purpose: with Scale 6 and Distance 0.2 Tempera's bump is 4% bright
-    # against Cycles whether the noise reads Generated, Object or Position (measured), so
-    # that is the bump's finite-difference step (Cycles takes it from ray differentials),
-    # not the coordinates this test is about.
-    mat, t = new_material("NoiseBump")
+def noise_bump_material(scale=2.0, distance=0.1, name="NoiseBump"):
+    mat, t = new_material(name)
     tex = t.nodes.new('ShaderNodeTexNoise')
-    tex.inputs['Scale'].default_value = 2.0
+    tex.inputs['Scale'].default_value = scale
     tex.inputs['Detail'].default_value = 0.0
     bump = t.nodes.new('ShaderNodeBump')
-    bump.inputs['Distance'].default_value = 0.1
+    bump.inputs['Distance'].default_value = distance
     link(t, tex.outputs['Fac'], bump.inputs['Height'])
     d = t.nodes.new('ShaderNodeBsdfDiffuse')
     link(t, d.outputs[0], output(t))
@@ -89,8 +85,15 @@ def noise_bump_material():
     return mat
 
 
+def strong_noise_bump_material():
+    # Steep bumps: Cycles' bump shadowing term (bump_correction.h) darkens the diffuse lobe
+    # where the bumped normal leans far from the smooth one; without it Tempera was 4% bright.
+    return noise_bump_material(6.0, 0.2, "StrongNoiseBump")
+
+
 FAMILIES = [checker_material, noise_material, ridged_noise_material, voronoi_material,
-            voronoi_edge_material, gradient_material, wave_material, noise_bump_material]
+            voronoi_edge_material, gradient_material, wave_material, noise_bump_material,
+            strong_noise_bump_material]
 
 
 @pytest.mark.parametrize("make", FAMILIES, ids=lambda f: f.__name__)
@@ -221,4 +224,60 @@ def test_color_attribute_matches_cycles(tmp_path):
         layer.data.foreach_set('color', values.reshape(-1))
     z, report, data = compare_built(sc, tmp_path)
     assert data.corner_colors is not None
+    assert np.all(np.abs(z) < K), report
+
+
+def test_generated_ignores_deforming_modifiers(tmp_path):
+    """Generated reads the mesh before its deforming modifiers (Cycles' undeformed
+    coordinates): a sphere squashed and moved by a Simple Deform and a Displace modifier
+    keeps the gradient of its undeformed shape."""
+    from test_graph_cycles import build_scene
+    sc = build_scene(linear_gradient_material)
+    sphere = sc.objects["Sphere"]
+    displace = sphere.modifiers.new("Displace", 'DISPLACE')
+    displace.strength = 0.25
+    taper = sphere.modifiers.new("Taper", 'SIMPLE_DEFORM')
+    taper.deform_method, taper.factor, taper.deform_axis = 'TAPER', 0.8, 'Z'
+    z, report, data = compare_built(sc, tmp_path)
+    assert np.all(np.abs(z) < K), report
+
+
+def textured_emission_material(mix_with_diffuse=False):
+    """Emission whose colour is a Checker and whose strength a Gradient: it varies over the
+    surface, for the camera and as a light (next-event estimation and MIS)."""
+    mat, t, tex = texture_material("Textured emission", 'ShaderNodeTexChecker', inputs={
+        'Scale': 3.0, 'Color1': (1.0, 0.6, 0.2, 1), 'Color2': (0.1, 0.3, 1.0, 1)})
+    emission = t.nodes.new('ShaderNodeEmission')
+    gradient = t.nodes.new('ShaderNodeTexGradient')
+    strength = t.nodes.new('ShaderNodeMath')
+    strength.operation = 'MULTIPLY_ADD'
+    strength.inputs[1].default_value = 6.0
+    strength.inputs[2].default_value = 1.0
+    link(t, gradient.outputs['Fac'], strength.inputs[0])
+    link(t, tex.outputs['Color'], emission.inputs['Color'])
+    link(t, strength.outputs[0], emission.inputs['Strength'])
+    shader = emission.outputs[0]
+    if mix_with_diffuse:
+        mix = t.nodes.new('ShaderNodeMixShader')
+        link(t, gradient.outputs['Fac'], mix.inputs['Fac'])
+        link(t, t.nodes.new('ShaderNodeBsdfDiffuse').outputs[0], mix.inputs[1])
+        link(t, shader, mix.inputs[2])
+        shader = mix.outputs[0]
+    link(t, shader, output(t))
+    return mat
+
+
+@pytest.mark.parametrize("mixed", [False, True])
+def test_textured_emission_matches_cycles(tmp_path, mixed):
+    """A textured emitter lighting a diffuse floor under a dim sky (and, mixed, an emission
+    mixed into a diffuse by a varying factor): Cycles' image mean within K standard errors."""
+    import bpy
+    from test_graph_cycles import build_scene
+    sc = build_scene(linear_gradient_material)
+    sc.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.1
+    sphere = sc.objects["Sphere"]
+    sphere.data.materials[0] = textured_emission_material(mixed)
+    z, report, data = compare_built(sc, tmp_path)
+    from tempera.shading import Reg
+    assert any(isinstance(m.emission, Reg) for m in data.materials)
     assert np.all(np.abs(z) < K), report

@@ -28,7 +28,8 @@ DEVICE = "device, memory or BVH choice: the same image"
 TEMPERA_OWN = "Tempera's own panel sets this (scene.tempera: samples, time, seed, threads, denoising)"
 NO_VOLUMES = "Tempera renders no volumes (a volume shader is warned about)"
 NO_HAIR = "Tempera renders no hair or grease pencil (the objects are warned about)"
-WITH_MOTION_BLUR = "only read with Motion Blur on, which is warned about"
+WITH_MOTION_BLUR = ("only read with Motion Blur on, for moving objects or camera (honoured: "
+                    "blender_tests/test_motion_blur_cycles.py); nothing moves in this scene")
 NOT_A_SETTING = "a name, a nested struct or a UI selection, not a render setting"
 
 # Properties that cannot change Tempera's image, each with its reason.
@@ -76,7 +77,7 @@ NO_EFFECT = {
         **dict.fromkeys(("use_camera_cull", "camera_cull_margin", "use_distance_cull",
                          "distance_cull_margin"),
                         "only culls objects whose own Camera/Distance Cull is on"),
-        **dict.fromkeys(("rolling_shutter_type", "rolling_shutter_duration"), WITH_MOTION_BLUR),
+        "rolling_shutter_duration": "only read with a rolling shutter, which is warned about",
         **dict.fromkeys(("fast_gi_method", "ao_bounces", "ao_bounces_render"),
                         "only read with Fast GI on, which is warned about"),
     },
@@ -127,7 +128,7 @@ NO_EFFECT = {
         "use_ao": "EEVEE's filter; Cycles' panels do not have it",
         **dict.fromkeys(("use_strand", "use_grease_pencil"), NO_HAIR),
         "use_volumes": NO_VOLUMES,
-        "use_motion_blur": WITH_MOTION_BLUR,
+        "use_motion_blur": "only read with the scene's Motion Blur on; nothing moves in this scene",
         "use_pass_combined": "Combined is always written",
         "use": "whether Blender renders this view layer at all (it calls the engine per layer)",
         "use_freestyle": "only read with the scene's Freestyle on, which is warned about",
@@ -141,9 +142,12 @@ NO_EFFECT = {
 
 # Properties read only together with another: that one is set first, in the baseline too.
 PREREQUISITES = {
-    ("render", "use_border"): {"border_max_x": 0.5},
-    **{("render", name): {"use_border": True} for name in
+    ("render", "use_border"): {("render", "border_max_x"): 0.5},
+    **{("render", name): {("render", "use_border"): True} for name in
        ("border_min_x", "border_min_y", "border_max_x", "border_max_y")},
+    # Read with Motion Blur on (addon/export/motion.py), which warns that it has no rolling
+    # shutter.
+    ("cycles", "rolling_shutter_type"): {("render", "use_motion_blur"): True},
 }
 
 
@@ -172,8 +176,10 @@ def fingerprint(scene):
     world = {f.name: repr(getattr(world, f.name)) for f in dataclasses.fields(world)}
     flags = None if data.triangle_flags is None else data.triangle_flags.tolist()
     view_layer = scene.view_layers[0]
+    motion = [(name, np.asarray(current).tolist(), np.asarray(steps).tolist())
+              for name, current, steps in data.object_motion]
     state = (cam, world, sorted(data.light_paths.items()), data.max_bounces, data.filter_width,
-             [m.name for m in data.materials], flags, [repr(light) for light in data.lights],
+             [m.name for m in data.materials], flags, [repr(light) for light in data.lights], motion,
              requested_passes(view_layer),
              border_region(scene.render, data.camera.width, data.camera.height))
     return repr(state), list(data.warnings)
@@ -236,18 +242,19 @@ def test_every_panel_setting_is_honoured_or_warned():
                 unsorted.append(f"{panel}.{name} ({prop.type})")
                 continue
             prerequisites = PREREQUISITES.get((panel, name), {})
-            saved = {key: getattr(owner, key) for key in (*prerequisites, name)}
+            saved = {key: getattr(PANELS[key[0]](scene), key[1])
+                     for key in (*prerequisites, (panel, name))}
             try:
-                for key, v in prerequisites.items():
-                    setattr(owner, key, v)
+                for (other, key), v in prerequisites.items():
+                    setattr(PANELS[other](scene), key, v)
                 reference = fingerprint(scene) if prerequisites else (baseline, base_warnings)
                 if prerequisites and name == "border_max_x":
                     value = 0.75  # away from the prerequisite's own value
                 setattr(owner, name, value)
                 state, warnings = fingerprint(scene)
             finally:
-                for key, v in saved.items():
-                    setattr(owner, key, v)
+                for (other, key), v in saved.items():
+                    setattr(PANELS[other](scene), key, v)
             if state == reference[0] and set(warnings) <= set(reference[1]):
                 silent.append(f"{panel}.{name} = {value!r}")
     assert not stale, f"NO_EFFECT lists properties bpy no longer has: {stale}"

@@ -16,6 +16,7 @@ from .camera import export_camera
 from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
+from .motion import collect_motion
 from .render_settings import light_path_settings, warn_unsupported_settings
 from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
@@ -32,13 +33,18 @@ class ExportCancelled(Exception):
     """test_break() asked to stop during the export."""
 
 
-def export_scene(depsgraph, *, test_break=None) -> SceneData:
+def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
+    """frame_set: the RenderEngine's, which motion blur needs to evaluate other subframes."""
     scene = depsgraph.scene
     log = WarningLog()
     camera = export_camera(scene, depsgraph, log)     # first: it may refuse the scene
+    motion = collect_motion(depsgraph, frame_set, log)
+    if motion is not None:
+        camera.shutter, camera.motion = motion.shutter, motion.camera_steps
     view_layer = depsgraph.view_layer
     materials = MaterialTable(getattr(view_layer, 'material_override', None))
-    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes())
+    geometry = GeometryCollector(materials, log, colors=_uses_color_attributes(),
+                                 tangents=_uses_tangent_normal_maps())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
     pass_index = {}  # instance name -> the object's Pass Index (the IndexOB pass)
@@ -80,11 +86,13 @@ def export_scene(depsgraph, *, test_break=None) -> SceneData:
         uvs=arrays['uvs'],
         texture_coords=arrays['texture_coords'],
         corner_colors=arrays['corner_colors'],
+        corner_tangents=arrays['corner_tangents'],
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
         triangle_flags=arrays['triangle_flags'],
         object_pass_index=pass_index,
         objects=arrays['objects'],
+        object_motion=[] if motion is None else motion.objects,
         materials=translated,
         camera=camera,
         lights=lights,
@@ -109,6 +117,16 @@ def _uses_color_attributes() -> bool:
     trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
     trees += list(bpy.data.node_groups)
     return any(node.type in ('VERTEX_COLOR', 'ATTRIBUTE') for tree in trees for node in tree.nodes)
+
+
+def _uses_tangent_normal_maps() -> bool:
+    """Whether some material or node group has a tangent-space Normal Map node: then the
+    meshes' MikkTSpace tangents are computed and read."""
+    import bpy
+    trees = [m.node_tree for m in bpy.data.materials if m.node_tree is not None]
+    trees += list(bpy.data.node_groups)
+    return any(node.type == 'NORMAL_MAP' and node.space == 'TANGENT'
+               for tree in trees for node in tree.nodes)
 
 
 def _instance_name(inst) -> str:

@@ -32,15 +32,21 @@ class MeshArrays:
     # coordinates map to [0, 1]; auto texture space makes it the mesh's bounds.
     texspace: tuple = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
     colors: np.ndarray | None = None   # (T, 3, 4) float32: the render colour attribute
+    # (V, 3): the undeformed positions Generated reads (Cycles' orco), when a deforming
+    # modifier or shape key moved the vertices; None: the positions themselves.
+    orco: np.ndarray | None = None
+    # (T, 3, 4) float32: Blender's MikkTSpace tangent and bitangent sign per corner.
+    tangents: np.ndarray | None = None
 
     @property
     def num_triangles(self) -> int:
         return len(self.triangles)
 
 
-def read_mesh(mesh, colors: bool = False) -> MeshArrays:
+def read_mesh(mesh, colors: bool = False, tangents: bool = False) -> MeshArrays:
     """Copy a mesh's triangles out of Blender through the foreach_get fast paths; with
-    `colors`, also its render colour attribute per corner."""
+    `colors`, also its render colour attribute per corner, with `tangents` its MikkTSpace
+    tangents (when it has UVs and Blender can compute them)."""
     if len(mesh.vertices) == 0:  # a mesh without vertices has no 'position' attribute either
         return MeshArrays(positions=np.zeros((0, 3), np.float32),
                           triangles=np.zeros((0, 3), np.int32),
@@ -69,27 +75,47 @@ def read_mesh(mesh, colors: bool = False) -> MeshArrays:
     if material_index is not None and material_index.domain == 'FACE':
         per_face = np.empty(len(mesh.polygons), np.int32)
         material_index.data.foreach_get('value', per_face)
-        slots = np.maximum(per_face[polygon], 0)
+        slots = np.maximum(np.take(per_face, polygon), 0)
+        used_slots = np.flatnonzero(np.bincount(slots)).astype(np.int32)
     else:
         slots = np.zeros(len(tris), np.int32)
+        used_slots = np.zeros(min(len(tris), 1), np.int32)
 
     uvs = None
     layer = _render_uv_layer(mesh)
     if layer is not None:
         corner_uvs = np.empty(len(mesh.loops) * 2, np.float32)
         layer.uv.foreach_get('vector', corner_uvs)
-        uvs = corner_uvs.reshape(-1, 2)[corners].reshape(-1, 3, 2)
+        uvs = _rows(corner_uvs.reshape(-1, 2), corners).reshape(-1, 3, 2)
 
     return MeshArrays(
         positions=positions.reshape(-1, 3),
-        triangles=corner_vert[corners].reshape(-1, 3),
-        normals=corner_normals.reshape(-1, 3)[corners].reshape(-1, 3, 3),
+        triangles=np.take(corner_vert, corners).reshape(-1, 3),
+        normals=_rows(corner_normals.reshape(-1, 3), corners).reshape(-1, 3, 3),
         uvs=uvs,
         slots=slots,
-        used_slots=np.unique(slots),
+        used_slots=used_slots,
         texspace=(tuple(mesh.texspace_location), tuple(mesh.texspace_size)),
         colors=_corner_colors(mesh, corners, corner_vert) if colors else None,
+        tangents=_corner_tangents(mesh, layer, corners) if tangents and layer is not None else None,
     )
+
+
+def _corner_tangents(mesh, layer, corners):
+    """Blender's own MikkTSpace tangents of the render UV map (those Cycles uses), with the
+    bitangent sign, per triangle corner; None when Blender cannot compute them (n-gons)."""
+    try:
+        mesh.calc_tangents(uvmap=layer.name)
+    except RuntimeError:
+        return None
+    n = len(mesh.loops)
+    tangent = np.empty(n * 3, np.float32)
+    sign = np.empty(n, np.float32)
+    mesh.loops.foreach_get('tangent', tangent)
+    mesh.loops.foreach_get('bitangent_sign', sign)
+    mesh.free_tangents()
+    values = np.concatenate([tangent.reshape(-1, 3), sign[:, None]], axis=1)
+    return values[corners].reshape(-1, 3, 4)
 
 
 def _corner_colors(mesh, corners, corner_vert):
@@ -103,10 +129,20 @@ def _corner_colors(mesh, corners, corner_vert):
     layer.data.foreach_get('color', values)        # linear, for byte colours too
     values = values.reshape(-1, 4)
     if layer.domain == 'POINT':
-        values = values[corner_vert]
+        values = _rows(values, corner_vert)
     elif layer.domain != 'CORNER':
         return None
-    return values[corners].reshape(-1, 3, 4)
+    return _rows(values, corners).reshape(-1, 3, 4)
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """table[index] for a C-contiguous 2-D table, gathering each row as one opaque item:
+    2x faster than fancy indexing over rows (3M corners of a 1M-triangle mesh: 25 ms
+    against 47 ms). np.take(axis=0) is faster still, but converts the whole index to intp
+    at once, which raised the 1M-triangle export's peak memory by 50 MB."""
+    table = np.ascontiguousarray(table)
+    rows = table.view(np.dtype((np.void, table.dtype.itemsize * table.shape[1]))).reshape(-1)
+    return rows[index].view(table.dtype).reshape(len(index), table.shape[1])
 
 
 def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
@@ -115,6 +151,26 @@ def generated_coords(positions: np.ndarray, texspace) -> np.ndarray:
     loc, size = (np.asarray(v, np.float64) for v in texspace)
     inv = np.divide(0.5, size, out=np.zeros(3), where=size != 0)
     return (positions - loc) * inv + 0.5
+
+
+def _undeformed(ob, arrays: MeshArrays) -> None:
+    """Cycles' Generated coordinates come from the mesh before its modifiers and shape keys
+    (and its texture space from that mesh): when those only moved the vertices, the
+    original mesh's vertices are the ones Generated reads. Modifiers that change the vertex
+    count (subdivision, say) keep the evaluated positions, as they already subdivide the
+    undeformed cage."""
+    original = getattr(ob, 'original', None)
+    if original is None or original is ob or original.type != 'MESH':
+        return
+    base = original.data
+    if not (len(original.modifiers) or base.shape_keys) or len(base.vertices) != len(arrays.positions):
+        return
+    orco = np.empty(len(base.vertices) * 3, np.float32)
+    base.vertices.foreach_get('co', orco)
+    orco = orco.reshape(-1, 3)
+    if not np.array_equal(orco, arrays.positions):
+        arrays.orco = orco
+        arrays.texspace = (tuple(base.texspace_location), tuple(base.texspace_size))
 
 
 def _render_uv_layer(mesh):
@@ -153,10 +209,11 @@ def object_flags(ob) -> int:
 
 
 class GeometryCollector:
-    def __init__(self, materials, log, colors=False):
+    def __init__(self, materials, log, colors=False, tangents=False):
         self.materials = materials    # MaterialTable
         self.log = log
         self.colors = colors          # read the render colour attributes (a material uses them)
+        self.tangents = tangents      # read MikkTSpace tangents (a tangent-space normal map)
         self._meshes = {}             # mesh pointer -> MeshArrays
         self._instances = {}          # mesh pointer -> [Instance]
         self._luts = {}               # (object pointer, mesh pointer) -> material lut
@@ -171,7 +228,11 @@ class GeometryCollector:
         key = mesh.as_pointer()
         arrays = self._meshes.get(key)
         if arrays is None:
-            arrays = self._meshes[key] = read_mesh(mesh, self.colors)
+            arrays = self._meshes[key] = read_mesh(mesh, self.colors, self.tangents)
+            if self.tangents and arrays.uvs is not None and arrays.tangents is None:
+                self.log.add(f"object '{ob.name}': Blender cannot compute MikkTSpace tangents for "
+                             f"its n-gons; tangent-space normal maps use a per-triangle UV tangent")
+            _undeformed(ob, arrays)
             self._instances[key] = []
         if arrays.num_triangles == 0:
             return
@@ -222,6 +283,8 @@ class GeometryCollector:
             'texture_coords': np.empty((num_v, 6), np.float32) if texture_coords else None,
             'corner_colors': (np.zeros((num_t, 3, 4), np.float32)
                               if any(m.colors is not None for m, _ in groups) else None),
+            'corner_tangents': (np.zeros((num_t, 3, 4), np.float32)
+                                if any(m.tangents is not None for m, _ in groups) else None),
             'objects': [],
             'triangle_instance': np.empty(num_t, np.int32) if instance_info else None,
             'instance_info': [] if instance_info else None,
@@ -308,12 +371,22 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
         # Object and Generated coordinates are the mesh's, the same for every instance.
         coords = out['texture_coords'][v0:v0 + k * nv].reshape(k, nv, 6)
         coords[:, :, :3] = mesh.positions
-        coords[:, :, 3:] = generated_coords(mesh.positions, mesh.texspace)
+        coords[:, :, 3:] = generated_coords(mesh.positions if mesh.orco is None else mesh.orco,
+                                            mesh.texspace)
     if uvs is not None and mesh.uvs is not None:
         uvs[:] = mesh.uvs
     colors = None if out['corner_colors'] is None else out['corner_colors'][t0:t0 + k * nt].reshape(k, nt, 3, 4)
     if colors is not None and mesh.colors is not None:
         colors[:] = mesh.colors
+    tangents = (None if out['corner_tangents'] is None
+                else out['corner_tangents'][t0:t0 + k * nt].reshape(k, nt, 3, 4))
+    if tangents is not None and mesh.tangents is not None:
+        # A tangent is a direction on the surface: it goes by the matrix itself. A mirror
+        # turns the bitangent's handedness around.
+        t = np.matmul(mesh.tangents[..., :3].reshape(-1, 3), linear.astype(np.float32).transpose(0, 2, 1))
+        t /= np.maximum(np.sqrt(np.einsum('kni,kni->kn', t, t)), 1e-30)[:, :, None]
+        tangents[..., :3] = t.reshape(k, nt, 3, 3)
+        tangents[..., 3] = mesh.tangents[None, ..., 3] * np.sign(det)[:, None, None]
 
     # A mirroring matrix turns the winding around; swapping two corners restores it, so the
     # geometric normal (v1 - v0) x (v2 - v0) keeps pointing to the same side as in Blender.
@@ -326,6 +399,8 @@ def _bake_batch(mesh: MeshArrays, batch: list, out: dict, v0: int, t0: int) -> N
             uvs[mirrored] = uvs[mirrored][:, :, swap]
         if colors is not None:
             colors[mirrored] = colors[mirrored][:, :, swap]
+        if tangents is not None:
+            tangents[mirrored] = tangents[mirrored][:, :, swap]
 
     luts = np.stack([inst.material_lut for inst in batch])     # same length: same mesh
     out['material_ids'][t0:t0 + k * nt] = luts[:, mesh.slots].reshape(-1)

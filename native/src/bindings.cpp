@@ -43,20 +43,20 @@ struct PyScene {
     In<int32_t> triangles, material_ids;
     In<float> uvs, texture_coords;
     In<int32_t> triangle_instance;
-    In<float> instance_info, corner_colors;
+    In<float> instance_info, corner_colors, corner_tangents;
     nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu> triangle_flags;
 
     PyScene(In<float> positions_, In<int32_t> triangles_, In<float> normals_,
             In<int32_t> material_ids_, In<float> uvs_, In<float> texture_coords_,
             In<int32_t> triangle_instance_, In<float> instance_info_, In<float> corner_colors_,
-            std::vector<MaterialDesc> materials,
+            In<float> corner_tangents_, std::vector<MaterialDesc> materials,
             In<float> lights, In<float> light_powers, const Camera& camera, const World& world,
             nb::object world_texture_, int max_bounces, float scene_radius, float filter_width,
             bool splat_filter)
         : positions(positions_), normals(normals_), world_texture(world_texture_), triangles(triangles_),
           material_ids(material_ids_), uvs(uvs_), texture_coords(texture_coords_),
           triangle_instance(triangle_instance_), instance_info(instance_info_),
-          corner_colors(corner_colors_) {
+          corner_colors(corner_colors_), corner_tangents(corner_tangents_) {
         size_t T = triangles.size() / 3;
         require_size(triangles, 3 * T, "triangles");
         require_size(normals, 9 * T, "normals");
@@ -65,6 +65,7 @@ struct PyScene {
         if (texture_coords.size() != 0)
             require_size(texture_coords, 2 * positions.size(), "texture_coords");
         if (corner_colors.size() != 0) require_size(corner_colors, 12 * T, "corner_colors");
+        if (corner_tangents.size() != 0) require_size(corner_tangents, 12 * T, "corner_tangents");
         if (instance_info.size() % kInstanceInfoWidth)
             throw std::invalid_argument("instance_info has the wrong row size");
         if (instance_info.size() != 0) {
@@ -95,6 +96,7 @@ struct PyScene {
         scene.uvs = uvs.size() ? uvs.data() : nullptr;
         scene.texture_coords = texture_coords.size() ? texture_coords.data() : nullptr;
         scene.corner_colors = corner_colors.size() ? corner_colors.data() : nullptr;
+        scene.corner_tangents = corner_tangents.size() ? corner_tangents.data() : nullptr;
         if (instance_info.size()) {
             scene.instance_info = instance_info.data();
             scene.triangle_instance = triangle_instance.data();
@@ -125,6 +127,9 @@ struct PyPathTracer {
         if (num_workers <= 0 || worker < 0 || worker >= num_workers)
             throw std::invalid_argument("worker index out of range");
         PyScene& ps = nb::cast<PyScene&>(scene_obj);
+        // Allocating and clearing the films takes ~50 ms at 960x540 (the viewport makes
+        // a tracer per restart): other Python threads, Blender's among them, run meanwhile.
+        nb::gil_scoped_release release;
         tracer = std::make_unique<PathTracer>(ps.scene, seed, worker, num_workers, spp, capacity);
     }
     Wavefront& wf() { return tracer->wavefront(); }
@@ -146,6 +151,16 @@ nb::ndarray<nb::numpy, const double> film_view(const std::vector<double>& v, con
     shape[nd++] = size_t(grid ? f.grid_width() : f.width());
     if (colour) shape[nd++] = 3;
     return nb::ndarray<nb::numpy, const double>(v.data(), nd, shape, nb::handle());
+}
+
+// The film's interleaved sums as (groups, H, W, 3) for X or (groups, H, W) for w: strided
+// views of its (groups, H, W, 4) records.
+nb::ndarray<nb::numpy, const double> film_sums_view(const Film& f, bool colour) {
+    size_t shape[4] = {Film::kGroups, size_t(f.height()), size_t(f.width()), 3};
+    int64_t r = Film::kRecord;
+    int64_t strides[4] = {int64_t(f.pixels()) * r, int64_t(f.width()) * r, r, 1};
+    const double* base = f.sums().data() + (colour ? 0 : 3);
+    return nb::ndarray<nb::numpy, const double>(base, colour ? 4 : 3, shape, nb::handle(), strides);
 }
 
 }  // namespace
@@ -183,11 +198,12 @@ NB_MODULE(_core, m) {
 
     nb::class_<PyScene>(m, "Scene")
         .def(nb::init<In<float>, In<int32_t>, In<float>, In<int32_t>, In<float>, In<float>,
-                      In<int32_t>, In<float>, In<float>, std::vector<MaterialDesc>,
+                      In<int32_t>, In<float>, In<float>, In<float>, std::vector<MaterialDesc>,
                       In<float>, In<float>, const Camera&, const World&, nb::object, int, float, float, bool>(),
              nb::arg("positions"), nb::arg("triangles"), nb::arg("normals"), nb::arg("material_ids"),
              nb::arg("uvs"), nb::arg("texture_coords"), nb::arg("triangle_instance"),
-             nb::arg("instance_info"), nb::arg("corner_colors"), nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
+             nb::arg("instance_info"), nb::arg("corner_colors"), nb::arg("corner_tangents"),
+             nb::arg("materials"), nb::arg("lights"), nb::arg("light_powers"),
              nb::arg("camera"), nb::arg("world"), nb::arg("world_texture").none(),
              nb::arg("max_bounces"), nb::arg("scene_radius") = 1.0f, nb::arg("filter_width") = 1.5f,
              nb::arg("splat_filter") = true)
@@ -217,6 +233,9 @@ NB_MODULE(_core, m) {
         .def("occlusion_done",
              [](PyPathTracer& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
              NoGil())
+        .def("shadow_hits_done",
+             [](PyPathTracer& t, In<int32_t> prim) { return t.wf().shadow_hits_done(prim.data(), int(prim.size())); },
+             NoGil())
         .def("stop", [](PyPathTracer& t) { t.tracer->stop(); })
         // Independent samples have no generations: the driver's outer loop ends at once.
         .def("advance", [](PyPathTracer&) { return 0; })
@@ -228,6 +247,18 @@ NB_MODULE(_core, m) {
                      nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_directions", [](PyPathTracer& t) { return rows3(t.wf().shadow_directions(), t.wf().capacity()); },
                      nb::rv_policy::reference_internal)
+        .def_prop_ro("ray_times",
+                     [](PyPathTracer& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().ray_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_times",
+                     [](PyPathTracer& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().shadow_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_tfar",
                      [](PyPathTracer& t) {
                          size_t shape[1] = {size_t(t.wf().capacity())};
@@ -236,9 +267,9 @@ NB_MODULE(_core, m) {
                      nb::rv_policy::reference_internal)
         // The film's sums (film.h), views into the live film: per group, sum of w L and
         // of w; samples per grid cell and group; the one-pixel filter's sum of L^2.
-        .def_prop_ro("film_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.sum(), f, true, true); },
+        .def_prop_ro("film_sum", [](PyPathTracer& t) { return film_sums_view(t.tracer->film(), true); },
                      nb::rv_policy::reference_internal)
-        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { Film& f = t.tracer->film(); return film_view(f.weight_sum(), f, true, false); },
+        .def_prop_ro("film_weight_sum", [](PyPathTracer& t) { return film_sums_view(t.tracer->film(), false); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("film_sum_sq", [](PyPathTracer& t) -> nb::object {
                          Film& f = t.tracer->film();

@@ -17,6 +17,16 @@
 
 namespace tempera {
 
+// floor and ceil to int without a libm call (the portable build has no SSE4.1 rounding).
+inline int floor_to_int(float f) {
+    int i = int(f);
+    return float(i) > f ? i - 1 : i;
+}
+inline int ceil_to_int(float f) {
+    int i = int(f);
+    return float(i) < f ? i + 1 : i;
+}
+
 // Where a sample's ray crosses the film, in pixels (x right, y down; pixel (i, j) covers
 // [i, i+1) x [j, j+1)), and the image pixel it belongs to: the one it was generated for
 // with the one-pixel filter, the one under it (clamped to the image) when splatting.
@@ -67,8 +77,8 @@ class PixelFilter {
     static constexpr int kTable = 1024;
     // The pixels in [0, size) whose centre lies within the window of f: their weights.
     int taps(float f, int size, int& first, std::array<float, kMaxTaps>& w) const {
-        int lo = std::max(int(std::ceil(f - 0.5f - width_)), 0);
-        int hi = std::min(int(std::floor(f - 0.5f + width_)), size - 1);
+        int lo = std::max(ceil_to_int(f - 0.5f - width_), 0);
+        int hi = std::min(floor_to_int(f - 0.5f + width_), size - 1);
         first = lo;
         int n = 0;
         for (int i = lo; i <= hi && n < kMaxTaps; ++i) w[n++] = weight(f - (float(i) + 0.5f));
@@ -84,7 +94,8 @@ class PixelFilter {
 // independent: tempera.film uses them for an unbiased control variate that cancels the
 // noise of the random weight sums, and for the variance by batch means (splatting shares
 // each sample among neighbouring pixels, so per-pixel sums of squares no longer give it).
-// Per image pixel and group, in float64: sum of X = w L and sum of w; per cell of the
+// Per image pixel and group, in float64: sum of X = w L and sum of w, side by side (one
+// 32-byte record, so that a splat's tap touches one cache line, not two); per cell of the
 // sample grid and group, the number of samples, from which expected_weight() gives each
 // pixel's expected sum of weights D. With the one-pixel filter the grid is the image,
 // w = 1, D is the sample count, and a sum of L^2 gives the plain sample variance.
@@ -105,8 +116,37 @@ class Film {
         }
         int cx = cell(s.film_x, grid_width_), cy = cell(s.film_y, grid_height_);
         count_[size_t(group) * cells() + size_t(cy) * grid_width_ + cx] += 1.0;
-        filter_.for_each_tap(s.film_x, s.film_y, width_, height_,
-                             [&](int pixel, float w) { accumulate(pixel, group, value, w); });
+        double* base = &sums_[kRecord * size_t(group) * pixels()];
+        double vx = value.x, vy = value.y, vz = value.z;
+        filter_.for_each_tap(s.film_x, s.film_y, width_, height_, [&](int pixel, float w) {
+            double* r = base + kRecord * size_t(pixel);
+            double dw = w;
+            r[0] += dw * vx;
+            r[1] += dw * vy;
+            r[2] += dw * vz;
+            r[3] += dw;
+        });
+    }
+
+    // Fetches the lines add() will write for this sample: its count and the first two
+    // lines of each footprint row (a row of 3 or 4 taps spans at most 128 bytes).
+    void prefetch(const CameraSample& s, int group) const {
+        if (!splat_) {
+            __builtin_prefetch(&sums_[kRecord * (size_t(group) * pixels() + size_t(s.pixel))], 1);
+            return;
+        }
+        int cx = cell(s.film_x, grid_width_), cy = cell(s.film_y, grid_height_);
+        __builtin_prefetch(&count_[size_t(group) * cells() + size_t(cy) * grid_width_ + cx], 1);
+        float w = filter_.width();
+        int x0 = std::max(ceil_to_int(s.film_x - 0.5f - w), 0);
+        int y0 = std::max(ceil_to_int(s.film_y - 0.5f - w), 0);
+        int y1 = std::min(floor_to_int(s.film_y - 0.5f + w), height_ - 1);
+        if (x0 >= width_) return;
+        for (int y = y0; y <= y1 && y < y0 + 4; ++y) {
+            const double* p = &sums_[kRecord * (size_t(group) * pixels() + size_t(y) * width_ + x0)];
+            __builtin_prefetch(p, 1);
+            __builtin_prefetch(p + 8, 1);
+        }
     }
 
     int width() const { return width_; }
@@ -121,8 +161,9 @@ class Film {
 
     size_t pixels() const { return size_t(width_) * height_; }
     size_t cells() const { return size_t(grid_width_) * grid_height_; }
-    const std::vector<double>& sum() const { return sum_; }             // (groups, H, W, 3)
-    const std::vector<double>& weight_sum() const { return weight_; }   // (groups, H, W)
+    // (groups, H, W, 4): the sum of X (3) and the sum of w per pixel and group.
+    static constexpr int kRecord = 4;
+    const std::vector<double>& sums() const { return sums_; }
     const std::vector<double>& count() const { return count_; }         // (groups, grid H, W)
     // One-pixel filter only: sum of L^2 per pixel, (H, W, 3); empty when splatting.
     const std::vector<double>& sum_sq() const { return sum_sq_; }
@@ -133,20 +174,22 @@ class Film {
 
   private:
     void accumulate(int pixel, int group, const Vec3& v, float w) {
-        size_t i = size_t(group) * pixels() + size_t(pixel);
-        double* s = &sum_[3 * i];
-        for (int c = 0; c < 3; ++c) s[c] += double(w) * v[c];
-        weight_[i] += w;
+        double* s = &sums_[kRecord * (size_t(group) * pixels() + size_t(pixel))];
+        double dw = w;
+        s[0] += dw * v.x;
+        s[1] += dw * v.y;
+        s[2] += dw * v.z;
+        s[3] += dw;
     }
     int cell(float f, int cells) const {
-        return std::min(std::max(int(std::floor(f)) + filter_.margin(), 0), cells - 1);
+        return std::min(std::max(floor_to_int(f) + filter_.margin(), 0), cells - 1);
     }
 
     int width_, height_;
     PixelFilter filter_;
     bool splat_;
     int grid_width_, grid_height_;
-    std::vector<double> sum_, weight_, count_, sum_sq_;
+    std::vector<double> sums_, count_, sum_sq_;
 };
 
 }  // namespace tempera

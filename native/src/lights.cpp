@@ -216,8 +216,11 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
                   LightSample& out) {
     int n = scene.num_lights();
     if (n == 0) return false;
-    auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
-    int index = std::min(int(it - scene.light_cdf.begin()), n - 1);
+    int index = 0;  // one light (the common case) needs no search
+    if (n > 1) {
+        auto it = std::upper_bound(scene.light_cdf.begin(), scene.light_cdf.end(), double(u_select));
+        index = std::min(int(it - scene.light_cdf.begin()), n - 1);
+    }
     float p_select = scene.light_pmf[index];
     if (!(p_select > 0.f)) return false;
     int num_lamps = int(scene.lamps.size());
@@ -226,17 +229,18 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         out.dist = kInfinity;
         out.delta = false;
         out.on_triangle = false;
+        out.environment = true;
     } else if (index < num_lamps) {
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
         out.unshadowed = (scene.lamps[index].flags & kLampNoShadow) != 0;
     } else {
         int e = index - num_lamps;
         int tri = scene.emitter_triangles[e];
+        const TriangleRecord& r = scene.triangle_records[size_t(tri)];
         // Uniform point on the triangle (the square-root warp).
         float su = std::sqrt(u1), b1 = 1.f - su, b2 = u2 * su;
-        Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
-        Vec3 q = v0 * (1.f - b1 - b2) + v1 * b1 + v2 * b2;
-        Vec3 ng = normalize(cross(v1 - v0, v2 - v0));
+        Vec3 q = r.v0 * (1.f - b1 - b2) + r.v1 * b1 + r.v2 * b2;
+        const Vec3& ng = r.ng;
         Vec3 w = q - p;
         float d2 = dot(w, w), dl = std::sqrt(d2);
         if (!(dl > 0.f)) return false;
@@ -244,7 +248,8 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         float cos_l = std::fabs(dot(out.wi, ng));  // emission is two-sided
         if (!(cos_l > 0.f)) return false;
         out.dist = dl;
-        out.radiance = scene.materials[scene.material_ids[tri]].emission;
+        out.radiance = surface_emission(scene, scene.materials[r.material], tri, b1, b2,
+                                        out.wi, 1);
         out.pdf = d2 / (cos_l * scene.emitter_area[e]);
         out.delta = false;
         out.on_triangle = true;
@@ -260,8 +265,7 @@ float environment_light_pdf(const Scene& scene, const Vec3& wi) {
 }
 
 float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, const Vec3& ng) {
-    if (scene.triangle_emitter.empty()) return 0.f;
-    int e = scene.triangle_emitter[triangle];
+    int e = scene.triangle_records[size_t(triangle)].emitter;
     if (e < 0) return 0.f;
     float cos_l = std::fabs(dot(wi, ng));
     if (!(cos_l > 0.f)) return 0.f;
@@ -270,7 +274,7 @@ float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, 
 }
 
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
-                             bool camera_ray, bool escaped, float bsdf_pdf, float t_min) {
+                             bool camera_ray, bool escaped, float bsdf_pdf, float mis_offset) {
     Vec3 total(0.f);
     int visibility = camera_ray ? kLampVisibleCamera : kLampVisibleBounces;
     for (size_t i = 0; i < scene.lamps.size(); ++i) {
@@ -281,18 +285,19 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
             if (lamp.radius <= 0.f) continue;
             t = lamp.soft() ? intersect_facing_disk(lamp.position, lamp.radius, o, d)
                             : intersect_sphere(lamp.position, lamp.radius, o, d);
-            if (!(t < t_max && t >= t_min)) continue;
+            if (!(t < t_max)) continue;
         } else if (lamp.type == LampType::Sun) {
             if (!escaped || lamp.sun_cos_max >= 1.f || dot(d, -lamp.axis) < lamp.sun_cos_max) continue;
             t = kInfinity;
         } else {
-            if (!intersect_area(lamp, o, d, t) || !(t < t_max && t >= t_min)) continue;
+            if (!intersect_area(lamp, o, d, t) || !(t < t_max)) continue;
         }
         Vec3 le = lamp_radiance(lamp, o, d);
         if (is_black(le)) continue;
         float weight = 1.f;
         if (bsdf_pdf > 0.f) {
-            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o, d, t);
+            float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o - d * mis_offset, d,
+                                                                      t + mis_offset);
             weight = power_heuristic(bsdf_pdf, light_pdf);
         }
         total += le * weight;

@@ -49,6 +49,7 @@ bool make_lobe(const LobeDesc& d, const float* regs, Lobe& l) {
     l.anisotropy = std::min(std::max(regs[d.anisotropy], -0.99f), 0.99f);
     l.rotation = regs[d.rotation];
     l.multiscatter = d.multiscatter;
+    l.group = d.group;
     l.diffuse_roughness = clamp01(regs[d.diffuse_roughness]);
     float albedo = luminance(l.color);
     // Sampling weight: the lobe's albedo estimate; a black plastic still has its specular coat.
@@ -73,6 +74,7 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
             throw std::invalid_argument(owner + ": unknown lobe kind");
         components += num_components(d.kind);
         for_each_parameter(d, [&](int reg, int width) { check(reg, width, "a lobe parameter"); });
+        if (d.normal >= 0) check(d.normal, 3, "a lobe's normal");
     }
     if (components > kMaxComponents || desc.lobes.size() > size_t(kMaxHitLobes))
         throw std::invalid_argument(owner + " has more BSDF lobes than the core supports (" +
@@ -83,22 +85,31 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
     if (desc.tangent >= 0) check(desc.tangent, 3, "the tangent");
     program.fold();
     std::vector<std::pair<int, int>> roots = {{desc.emission, 3}};
-    for (const LobeDesc& d : desc.lobes)
+    for (const LobeDesc& d : desc.lobes) {
         for_each_parameter(d, [&](int reg, int width) { roots.emplace_back(reg, width); });
+        if (d.normal >= 0) roots.emplace_back(d.normal, 3);
+    }
     if (desc.normal >= 0) roots.emplace_back(desc.normal, 3);
     if (desc.tangent >= 0) roots.emplace_back(desc.tangent, 3);
     program.prune(roots);
 
     Material m;
-    if (!program.is_constant(desc.emission, 3))
-        throw std::invalid_argument(owner + ": the emission varies over the surface");
-    Vec3 e = load3(program.registers.data() + desc.emission);
-    if (!is_finite(e)) throw std::invalid_argument(owner + ": the emission is not finite");
-    m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+    for (const LobeDesc& d : desc.lobes) m.transmits |= d.kind == LobeKind::Transparent;
+    if (!program.is_constant(desc.emission, 3)) {
+        m.emission_per_hit = true;
+        m.emission_reg = desc.emission;
+        m.emission = Vec3(0.f);
+    } else {
+        Vec3 e = load3(program.registers.data() + desc.emission);
+        if (!is_finite(e)) throw std::invalid_argument(owner + ": the emission is not finite");
+        m.emission = {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+    }
 
     bool constant = desc.normal < 0 && desc.tangent < 0;
-    for (const LobeDesc& d : desc.lobes)
+    for (const LobeDesc& d : desc.lobes) {
         for_each_parameter(d, [&](int reg, int width) { constant &= program.is_constant(reg, width); });
+        constant &= d.normal < 0;  // a lobe's own normal is turned to wo per hit
+    }
     if (!constant) {
         m.per_hit = true;
         m.program = std::move(program);
@@ -108,13 +119,16 @@ Material build_material(MaterialDesc desc, std::vector<Lobe>& lobes) {
         m.has_smooth_lobe = true;  // decided per hit
         return m;
     }
+    if (m.emission_per_hit) m.program = program;  // the lobes are constant, the emission not
     m.first_lobe = int(lobes.size());
     for (const LobeDesc& d : desc.lobes) {
         Lobe l;
         if (!make_lobe(d, program.registers.data(), l)) continue;  // model only what is needed
         lobes.push_back(l);
         m.has_smooth_lobe |= is_smooth(l);
+        if (l.kind == LobeKind::Transparent) m.transparency += l.color;
     }
+    m.transmits = !is_black(m.transparency);
     m.num_lobes = int(lobes.size()) - m.first_lobe;
     return m;
 }
@@ -126,7 +140,20 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     program.run(sp, regs);
     int count = 0;
     for (const LobeDesc& d : m.hit_lobes) {
-        if (!make_lobe(d, regs, out[count])) continue;
+        Lobe& l = out[count];
+        if (!make_lobe(d, regs, l)) continue;
+        l.own_normal = false;
+        if (d.normal >= 0) {
+            Vec3 n = load3(regs + d.normal);
+            float len = length(n);
+            if (len > 0.f && std::isfinite(len)) {
+                n = n / len;
+                // A coat is specular: Cycles lifts its normal so that wo reflects off it.
+                if (l.kind == LobeKind::Coat) n = valid_specular_reflection(sp.ng, sp.wo, n);
+                l.normal = sp.backfacing ? -n : n;
+                l.own_normal = true;
+            }
+        }
         ++count;
     }
     // Programs work facing wo, as Cycles does; the BSDF takes the hit's own orientation.
@@ -145,6 +172,47 @@ int evaluate_material(const Material& m, const ShadingPoint& sp, float* regs, Lo
     }
     if (m.tangent >= 0) tangent = load3(regs + m.tangent);
     return count;
+}
+
+Vec3 emission_at(const Scene& scene, const Material& m, int tri, float b1, float b2,
+                 const Vec3& d, int depth) {
+    SurfaceHit hit = surface_at(scene, tri, b1, b2, 0.f);
+    // One register file per thread: light samples are drawn where no scratch is at hand.
+    thread_local std::vector<float> regs;
+    const ShadingProgram& program = m.program;
+    regs.assign(program.registers.begin(), program.registers.end());
+    ShadingPoint sp = make_shading_point(scene, hit, d, depth, program.reads_offsets());
+    program.run(sp, regs.data());
+    Vec3 e = load3(regs.data() + m.emission_reg);
+    if (!is_finite(e)) return Vec3(0.f);
+    return {std::max(e.x, 0.f), std::max(e.y, 0.f), std::max(e.z, 0.f)};
+}
+
+Vec3 emission_estimate(const Scene& scene, const Material& m, int tri) {
+    if (!m.emission_per_hit) return m.emission;
+    // Seen along the normal: a direction-dependent emission is estimated head on.
+    Vec3 v0 = scene.vertex(tri, 0), v1 = scene.vertex(tri, 1), v2 = scene.vertex(tri, 2);
+    Vec3 d = -normalize(cross(v1 - v0, v2 - v0));
+    if (!is_finite(d)) return Vec3(0.f);
+    constexpr float kPoints[4][2] = {{1.f / 3.f, 1.f / 3.f}, {2.f / 3.f, 1.f / 6.f},
+                                     {1.f / 6.f, 2.f / 3.f}, {1.f / 6.f, 1.f / 6.f}};
+    Vec3 sum(0.f);
+    for (const auto& b : kPoints) sum += emission_at(scene, m, tri, b[0], b[1], d, 1);
+    return sum * 0.25f;
+}
+
+Vec3 shadow_transmittance(const Scene& scene, const SurfaceHit& hit, const Vec3& d, float* regs,
+                          Lobe* lobes) {
+    const Material& m = scene.materials[scene.material_ids[hit.triangle]];
+    if (!m.transmits) return Vec3(0.f);
+    if (!m.per_hit) return m.transparency;
+    ShadingPoint sp = make_shading_point(scene, hit, d, 0, m.program.reads_offsets());
+    Vec3 normal = hit.ns, tangent(0.f);
+    int n = evaluate_material(m, sp, regs, lobes, normal, tangent);
+    Vec3 t(0.f);
+    for (int i = 0; i < n; ++i)
+        if (lobes[i].kind == LobeKind::Transparent) t += lobes[i].color;
+    return t;
 }
 
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& d,
@@ -187,11 +255,22 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
         sp.b1 = hit.b1;
         sp.b2 = hit.b2;
     }
-    // The UV tangent frame (per triangle; Cycles interpolates MikkTSpace tangents instead).
-    Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
-    float t_len = length(t);
-    sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
-    sp.uv_sign = dot(cross(sp.ns, sp.uv_tangent), dpdv_uv) < 0.f ? -1.f : 1.f;
+    if (scene.corner_tangents) {
+        // Blender's MikkTSpace tangents, interpolated as Cycles interpolates them (and not
+        // made orthogonal to the normal: Cycles' normal map uses them as they are).
+        const float* c = scene.corner_tangents + 12 * size_t(hit.triangle);
+        float b0 = 1.f - hit.b1 - hit.b2;
+        Vec3 t = load3(c) * b0 + load3(c + 4) * hit.b1 + load3(c + 8) * hit.b2;
+        float t_len = length(t);
+        sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
+        sp.uv_sign = c[3] < 0.f ? -1.f : 1.f;
+    } else {
+        // A per-triangle tangent from the UVs.
+        Vec3 t = dpdu_uv - sp.ns * dot(sp.ns, dpdu_uv);
+        float t_len = length(t);
+        sp.uv_tangent = t_len > 0.f ? t / t_len : Frame(sp.ns).s;
+        sp.uv_sign = dot(cross(sp.ns, sp.uv_tangent), dpdv_uv) < 0.f ? -1.f : 1.f;
+    }
     if (offsets) {
         // Two steps in the tangent plane of a tenth of a pixel's footprint at a camera hit
         // (Cycles' ray differential there, times the Bump node's default Filter Width 0.1),

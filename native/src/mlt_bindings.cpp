@@ -201,6 +201,9 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def("occlusion_done",
              [](PyMlt& t, In<int32_t> occ) { return t.wf().occlusion_done(occ.data(), int(occ.size())); },
              NoGil())
+        .def("shadow_hits_done",
+             [](PyMlt& t, In<int32_t> prim) { return t.wf().shadow_hits_done(prim.data(), int(prim.size())); },
+             NoGil())
         .def("advance", [](PyMlt& t) { return t.mlt->advance(); }, NoGil())
         .def("stop", [](PyMlt& t) { t.mlt->stop(); })
         .def_prop_ro("ray_origins", [](PyMlt& t) { return rows3(t.wf().ray_origins(), t.wf().capacity()); },
@@ -210,6 +213,18 @@ void bind_mlt(nb::module_& m, SceneOf scene_of) {
         .def_prop_ro("shadow_origins", [](PyMlt& t) { return rows3(t.wf().shadow_origins(), t.wf().capacity()); },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_directions", [](PyMlt& t) { return rows3(t.wf().shadow_directions(), t.wf().capacity()); },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("ray_times",
+                     [](PyMlt& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().ray_times(), 1, shape, nb::handle());
+                     },
+                     nb::rv_policy::reference_internal)
+        .def_prop_ro("shadow_times",
+                     [](PyMlt& t) {
+                         size_t shape[1] = {size_t(t.wf().capacity())};
+                         return nb::ndarray<nb::numpy, float>(t.wf().shadow_times(), 1, shape, nb::handle());
+                     },
                      nb::rv_policy::reference_internal)
         .def_prop_ro("shadow_tfar",
                      [](PyMlt& t) {

@@ -114,9 +114,7 @@ int PassTracer::intersect_done(const int32_t* prim, int n) {
         }
         if (scene_.has_lamps()) {  // lamps the camera sees on this segment
             float t_max = tri >= 0 ? hit.t : std::numeric_limits<float>::infinity();
-            Vec3 o0 = o - d * s.travelled;
-            add3(emission, s.pixel, lamp_emission_along_ray(scene_, o0, d, t_max + s.travelled,
-                                                            true, tri < 0, 0.f, s.travelled),
+            add3(emission, s.pixel, lamp_emission_along_ray(scene_, o, d, t_max, true, tri < 0, 0.f),
                  s.throughput);
         }
         if (tri < 0) {  // the background: held out on a transparent film
@@ -135,7 +133,7 @@ int PassTracer::intersect_done(const int32_t* prim, int n) {
         } else if (flags & kTriHoldout) {
             hold = 1.f;
         } else {
-            int mid = scene_.material_ids[tri];
+            int mid = scene_.triangle_records[size_t(tri)].material;
             const Material& mat = scene_.materials[size_t(mid)];
             hold = std::min(std::max(holdout_[size_t(mid)], 0.f), 1.f);
             const Lobe* lobes = scene_.lobes.data() + mat.first_lobe;
@@ -167,7 +165,9 @@ int PassTracer::intersect_done(const int32_t* prim, int n) {
             add3(diffuse_color, s.pixel, by_type[0], s.throughput);
             add3(glossy_color, s.pixel, by_type[1], s.throughput);
             add3(transmission_color, s.pixel, by_type[2], s.throughput);
-            add3(emission, s.pixel, mat.emission, s.throughput * (1.f - hold));
+            if (mat.emits())
+                add3(emission, s.pixel, surface_emission(scene_, mat, tri, hit.b1, hit.b2, d, 0),
+                     s.throughput * (1.f - hold));
             pass = std::min(std::max(pass, 0.f), 1.f - hold);
             alb = Vec3(std::min(alb.x, 1.f), std::min(alb.y, 1.f), std::min(alb.z, 1.f));
         }

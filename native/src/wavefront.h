@@ -24,10 +24,12 @@ namespace tempera {
 enum SampleDim : int {
     kDimPixelX = 0, kDimPixelY = 1, kDimFilterX = 2, kDimFilterY = 3,
     kDimLensU = 4, kDimLensV = 5,  // read only by a camera with an aperture
-    kDimsCamera = 6,
+    kDimTime = 6,                  // the shutter time, read only with motion blur
+    kDimsCamera = 7,
     // Per bounce, from kDimsCamera + bounce * kDimsPerBounce:
     kDimLightSelect = 0, kDimLightU = 1, kDimLightV = 2, kDimLobe = 3, kDimBsdfU = 4,
     kDimBsdfV = 5, kDimRoulette = 6,
+    kDimsPerHit = 6,  // the light's and the BSDF's, drawn together (PathSource::samples)
     kDimsPerBounce = 7,
 };
 
@@ -38,9 +40,16 @@ class PathSource {
     // A new path for this slot, or false when the source has none to give now.
     virtual bool start_path(int slot, CameraSample& sample) = 0;
     virtual float sample(int slot, int dim) = 0;
+    // Dimensions dim .. dim + count - 1 at once, in that order: one call where the wavefront
+    // needs several (the light's and the BSDF's numbers of a bounce).
+    virtual void samples(int slot, int dim, int count, float* out) {
+        for (int k = 0; k < count; ++k) out[k] = sample(slot, dim + k);
+    }
     // A hint that the slot's path will soon read dimensions from `dim` on, so a source that
     // keeps per-slot state can fetch it into cache while other paths are being shaded.
     virtual void prefetch(int slot, int dim) const { (void)slot; (void)dim; }
+    // A hint that finish_path will soon be called for this sample (to fetch its film lines).
+    virtual void prefetch_finish(int slot, const CameraSample& sample) const { (void)slot; (void)sample; }
     // radiance may be non-finite: the source decides how to reject and count it.
     virtual void finish_path(int slot, const CameraSample& sample, const Vec3& radiance) = 0;
 };
@@ -59,6 +68,12 @@ class Wavefront {
     int start(const int32_t* order);
     int intersect_done(const int32_t* prim, int n);
     int occlusion_done(const int32_t* occluded, int m);
+    // Transparent shadows, instead of one occlusion query: the closest hit of each shadow
+    // ray (-1: none before its end). A ray that reached its end delivers its light; one that
+    // hit a surface with transparent lobes goes on past it, tinted, up to max_bounces
+    // surfaces; the others are blocked. Returns the shadow rays left, to intersect again
+    // until none are (then occlusion_done with none).
+    int shadow_hits_done(const int32_t* prim, int m);
 
     int capacity() const { return capacity_; }
     int active_rays() const { return num_rays_; }
@@ -67,6 +82,9 @@ class Wavefront {
     float* shadow_origins() { return shadow_o_.data(); }
     float* shadow_directions() { return shadow_d_.data(); }
     float* shadow_tfar() { return shadow_t_.data(); }
+    // Per ray its path's shutter time (motion blur: the tracer picks the geometry by it).
+    float* ray_times() { return ray_time_.data(); }
+    float* shadow_times() { return shadow_time_.data(); }
     const WavefrontStats& stats() const { return stats_; }
 
   private:
@@ -76,20 +94,26 @@ class Wavefront {
         int depth = 0;        // scattering events so far
         float bsdf_pdf = 0;   // pdf of the last bounce; 0 after a camera ray or a delta bounce
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
-        int ray_flag = 0;     // which world visibility flag the current ray tests
+        int ray_flag = 0;     // the current ray's type (kWorldVisible* bits) for the world
+        float time = 0.5f;    // normalised shutter time (motion blur)
+        // The distance the ray has come straight through transparent surfaces, or past
+        // surfaces hidden from it, since it scattered: the light pdf for MIS is that of the
+        // scattering point.
+        float mis_offset = 0;
         // Light Paths (light_paths.h): scatterings per ScatterType, the TriangleFlag bit the
-        // current ray tests, whether only pass-throughs came since the camera, and the
-        // distance since the last scattering (rays continued past surfaces hidden from them).
+        // current ray tests, whether only pass-throughs came since the camera, and the hidden
+        // surfaces passed in a row.
         int bounces_of[4] = {0, 0, 0, 0};
         uint8_t ray_visibility = 0;
         bool camera_chain = true;
-        float travelled = 0;
         int hidden_passes = 0;
     };
     bool past_type_limit(const PathState& ps) const;
     void add_light(PathState& ps, const Vec3& value, bool direct) const;
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
+    void set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot, const Vec3& value,
+                    int passed, int hidden = 0);
     void shade(int slot, int tri, const Vec3& o, const Vec3& d);
     float dim(int slot, int bounce, int k) {
         return source_.sample(slot, kDimsCamera + bounce * kDimsPerBounce + k);
@@ -99,12 +123,14 @@ class Wavefront {
     int capacity_;
     PathSource& source_;
     std::vector<PathState> paths_;
-    std::vector<float> ray_o_, ray_d_;
+    std::vector<float> ray_o_, ray_d_, ray_time_;
     std::vector<int32_t> ray_slot_;
     int num_rays_ = 0;
-    std::vector<float> shadow_o_, shadow_d_, shadow_t_;
+    std::vector<float> shadow_o_, shadow_d_, shadow_t_, shadow_time_;
     std::vector<int32_t> shadow_slot_;
     std::vector<Vec3> shadow_value_;
+    std::vector<int32_t> shadow_passed_;   // transparent surfaces each shadow ray passed
+    std::vector<int32_t> shadow_hidden_;   // and surfaces that cast no shadow (Light Paths)
     int num_shadow_ = 0;
     std::vector<int32_t> finished_, restart_;  // paths that ended this step
     std::vector<float> registers_;             // a per-hit material's register file

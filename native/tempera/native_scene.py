@@ -8,7 +8,8 @@ import dataclasses
 
 import numpy as np
 
-from . import _core
+from . import _core, motion_slices
+from .embree_geometry import attach_triangles
 from .lights import LR_EMISSION, light_power, light_records
 from .scene_data import SceneData, SceneError
 from .shading import Program
@@ -33,6 +34,8 @@ def material_desc(m) -> "_core.MaterialDesc":
         d.multiscatter = bool(lobe.multiscatter)
         for name, width in LOBE_FIELDS.items():
             setattr(d, name, program.reg(getattr(lobe, name), width).index)
+        d.normal = -1 if lobe.normal is None else program.reg(lobe.normal, 3).index
+        d.group = int(lobe.group)
         descs.append(d)
     desc.lobes = descs
     desc.emission = program.reg(m.emission, 3).index
@@ -78,6 +81,8 @@ def world_record(world) -> "_core.World":
     except KeyError as error:
         raise SceneError(f"world '{world.name}': unknown setting {error}") from None
     rec.to_texture = np.asarray(world.to_texture, np.float64).reshape(12)
+    if world.sun is not None:
+        rec.sun = world.sun
     rec.visibility = ((_core.WORLD_VISIBLE_CAMERA if world.visible_camera else 0)
                       | (_core.WORLD_VISIBLE_DIFFUSE if world.visible_diffuse else 0)
                       | (_core.WORLD_VISIBLE_GLOSSY if world.visible_glossy else 0)
@@ -91,19 +96,6 @@ def scene_radius(data: SceneData) -> float:
     # All vertices, referenced or not: a bound for light selection needs no more precision.
     lo, hi = data.positions.min(axis=0), data.positions.max(axis=0)
     return float(max(0.5 * np.linalg.norm(hi - lo), 1e-3))
-
-
-def build_embree(positions, triangles):
-    """An embree scene of these triangles, its BVH built (embree builds on the first query;
-    done here, before workers share it)."""
-    import embreex.mesh_construction as mesh_construction
-    import embreex.rtcore_scene as rtcore_scene
-
-    scene = rtcore_scene.EmbreeScene()
-    if len(triangles):
-        mesh_construction.TriangleMesh(scene, positions, np.ascontiguousarray(triangles))
-    scene.run(np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32))
-    return scene
 
 
 def light_path_settings(core, data: SceneData) -> None:
@@ -122,10 +114,17 @@ def light_path_settings(core, data: SceneData) -> None:
 class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
-    def __init__(self, data: SceneData, splat_filter: bool = True):
+    def __init__(self, data: SceneData, splat_filter: bool = True, embree=None,
+                 material_descs=None):
+        """embree: the EmbreeScene of an earlier NativeScene of the same triangles, to reuse
+        (an interactive edit of materials, lamps, world or camera); material_descs: the
+        material_desc() of each of data.materials, made ahead (only the edited ones anew)."""
         data.validate()
+        if data.motion_slices is None:  # a reused SceneData (the viewport) has its slices
+            motion_slices.apply(data)   # after validate(): its drops renumber triangles
         self.data = data
-        materials = [material_desc(m) for m in data.materials]
+        materials = (material_descs if material_descs is not None
+                     else [material_desc(m) for m in data.materials])
         radius = scene_radius(data)
         with np.errstate(over="ignore", invalid="ignore"):  # checked just below
             records = light_records(data.lights, data.warnings).reshape(-1, 24).astype(np.float32)
@@ -148,13 +147,15 @@ class NativeScene:
                               if has_info else np.zeros(0, np.float32))
         self.corner_colors = (np.zeros(0, np.float32) if data.corner_colors is None
                               else np.ascontiguousarray(data.corner_colors, np.float32).reshape(-1))
+        self.corner_tangents = (np.zeros(0, np.float32) if data.corner_tangents is None
+                                else np.ascontiguousarray(data.corner_tangents, np.float32).reshape(-1))
         self.texture_coords = (np.zeros(0, np.float32) if data.texture_coords is None
                                else np.ascontiguousarray(data.texture_coords, np.float32).reshape(-1))
         self.core = _core.Scene(
             positions=data.positions, triangles=data.triangles, normals=data.normals,
             material_ids=data.material_ids, uvs=uvs, texture_coords=self.texture_coords,
             triangle_instance=self.triangle_instance, instance_info=self.instance_info,
-            corner_colors=self.corner_colors,
+            corner_colors=self.corner_colors, corner_tangents=self.corner_tangents,
             materials=materials,
             lights=np.ascontiguousarray(records), light_powers=powers,
             camera=camera_record(cam), world=world_record(data.world),
@@ -162,17 +163,52 @@ class NativeScene:
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
         light_path_settings(self.core, data)
-        self.embree = build_embree(data.positions, data.triangles)
-        # Shadow rays test only the triangles that cast shadows (Cycles' Shadow visibility).
-        self.shadow_embree = self.embree
-        if data.triangle_flags is not None:
-            casts = (data.triangle_flags & _core.TRI_VISIBLE_SHADOW) != 0
-            if not casts.all():
-                self.shadow_embree = build_embree(data.positions, data.triangles[casts])
+        self.embree = embree if embree is not None else embree_scene(data)
+        self.slices = None
+        if data.motion_slices is not None:
+            import embreex.mesh_construction as mesh_construction
+            import embreex.rtcore_scene as rtcore_scene
+            self.slices = motion_slices.build_slice_scenes(data, rtcore_scene, mesh_construction)
+        # Occlusion rays test only the triangles that cast shadows (Cycles' Shadow
+        # visibility): a BVH of those alone, per time slice with motion blur. (The closest-hit
+        # steps of transparent shadows trace everything; the core passes the others.)
+        self.shadow_embree, self.shadow_slices = self.embree, self.slices
+        casts = (None if data.triangle_flags is None
+                 else (data.triangle_flags & _core.TRI_VISIBLE_SHADOW) != 0)
+        if casts is not None and not casts.all():
+            if self.slices is None:
+                self.shadow_embree = EmbreeMesh(data.positions, data.triangles[casts])
+            else:
+                self.shadow_embree = None
+                self.shadow_slices = motion_slices.build_slice_scenes(
+                    data, rtcore_scene, mesh_construction, keep=casts)
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
                               or not data.world.is_black())
+
+    def tracer_for(self, worker):
+        """What a worker traces with: embree's scene, or with moving objects the time slices
+        (tempera/motion_slices.py), which read the worker's per-ray shutter times."""
+        if self.slices is None:
+            return self.embree
+        return motion_slices.TimeSlicedTracer(*self.slices, worker)
+
+    def still_tracer(self):
+        """What rays at mid-shutter trace with (the pass tracer's, whose camera rays carry no
+        time): embree's scene, or with moving objects the slice nearest mid-shutter."""
+        if self.slices is None:
+            return self.embree
+        scenes, maps = self.slices
+        mid = int(round(0.5 * (len(scenes) - 1)))
+        return motion_slices.SliceTracer(scenes[mid], maps[mid])
+
+    def shadow_tracer_for(self, worker):
+        """What a worker's occlusion rays trace with: tracer_for(), but of the triangles that
+        cast shadows only."""
+        if self.shadow_slices is None:
+            return self.shadow_embree
+        return motion_slices.TimeSlicedTracer(*self.shadow_slices, worker)
 
     @property
     def width(self) -> int:
@@ -181,3 +217,26 @@ class NativeScene:
     @property
     def height(self) -> int:
         return int(self.data.camera.height)
+
+
+class EmbreeMesh:
+    """embree's scene of triangles (indices into positions), its BVH built, with what must
+    outlive it: embree reads its own copy of the arrays in place (embree_geometry.py says
+    why not embreex's TriangleMesh)."""
+
+    def __init__(self, positions: np.ndarray, triangles: np.ndarray):
+        import embreex.rtcore_scene as rtcore_scene
+
+        if len(triangles):
+            self.scene, self._buffers = attach_triangles(positions, triangles)
+        else:
+            self.scene, self._buffers = rtcore_scene.EmbreeScene(), None
+        self.run = self.scene.run   # the bound method: no wrapper call per batch
+        # embree builds its BVH on the first query; do it now, before workers share it.
+        probe = np.zeros((1, 3), np.float32)
+        self.run(probe, np.array([[0, 0, 1]], np.float32))
+
+
+def embree_scene(data: SceneData) -> EmbreeMesh:
+    """embree's scene of data's triangles, its BVH built (anything with embreex's run())."""
+    return EmbreeMesh(data.positions, data.triangles)

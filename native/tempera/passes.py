@@ -42,7 +42,7 @@ def trace_passes(scene, samples: int = DEFAULT_SAMPLES, seed: int = 0) -> dict:
     data = scene.data
     holdout = [float(getattr(m, "holdout", 0.0)) for m in data.materials]
     tracer = _core.PassTracer(scene.core, seed=seed, holdout=holdout)
-    embree = scene.embree
+    embree = scene.still_tracer()   # with motion blur, the slice at mid-shutter
     o, d = tracer.ray_origins, tracer.ray_directions
     for _ in range(max(int(samples), 1)):
         n = tracer.start_round()

@@ -174,7 +174,9 @@ class Snapshot:
 class Renderer:
     """Render one SceneData. Use run() to block, or start()/snapshot()/wait()/cancel()."""
 
-    def __init__(self, data: SceneData, settings: RenderSettings):
+    def __init__(self, data: SceneData, settings: RenderSettings, scene: NativeScene = None):
+        """scene: a NativeScene already built from `data` (the viewport reuses parts of the
+        last one across edits); None builds it here."""
         settings.validate()
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
@@ -185,7 +187,12 @@ class Renderer:
         self.settings = settings
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
-        self.scene = NativeScene(data, splat_filter=settings.pixel_filter == "splat")
+        self.scene = scene if scene is not None else NativeScene(
+            data, splat_filter=settings.pixel_filter == "splat")
+        # Shadow rays pass transparent surfaces (Transparent BSDF, Principled Alpha) by
+        # closest-hit queries; a scene without any keeps the one occlusion query per ray.
+        self._transparent_shadows = any(lobe.kind == 'transparent' for m in data.materials
+                                        for lobe in m.lobes)
         n = settings.num_threads
         spp = settings.spp or 0
         if settings.algorithm in mlt.MLT_ALGORITHMS:
@@ -224,7 +231,8 @@ class Renderer:
     def _drive(self, worker, lock) -> None:
         """The wavefront loop. Only the worker's own calls write its state (embree reads its
         ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
-        embree, shadow_embree = self.scene.embree, self.scene.shadow_embree
+        embree = self.scene.tracer_for(worker)     # embree, or its time slices (motion blur)
+        shadow_embree = self.scene.shadow_tracer_for(worker)   # the shadow casters only
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)
@@ -232,15 +240,24 @@ class Renderer:
         stopped = False
         with lock:
             n = worker.start()
+        # embreex returns int32 hits and occlusion flags and only reads the shadow rays'
+        # tfar (an OCCLUDED query never writes it), so the buffers go in as they are: no
+        # casts, no copies.
         while n:
-            prim = embree.run(o[:n], d[:n]).astype(np.int32, copy=False)
+            prim = embree.run(o[:n], d[:n])
             with lock:
                 m = worker.intersect_done(prim)
-            if m:
-                occluded = shadow_embree.run(so[:m], sd[:m], dists=st[:m].copy(), query="OCCLUDED")
-                occluded = occluded.astype(np.int32, copy=False)
-            else:
+            if m and self._transparent_shadows:
+                # Closest hits, transparent surface by surface (the copy: tfar is written);
+                # every triangle, as the core passes those that cast no shadow.
+                while m:
+                    hits = embree.run(so[:m], sd[:m], dists=st[:m].copy())
+                    with lock:
+                        m = worker.shadow_hits_done(hits)
                 occluded = no_occlusion
+            else:
+                occluded = (shadow_embree.run(so[:m], sd[:m], dists=st[:m], query="OCCLUDED") if m
+                            else no_occlusion)
             with lock:
                 n = worker.occlusion_done(occluded)
             if not stopped and (self._cancelled or

@@ -54,6 +54,11 @@ class Camera:
     fisheye_lens: float = 10.5
     sensor_width: float = 36.0
     sensor_height: float = 24.0
+    # Motion blur (native/src/shutter_motion.h): the shutter's inverse CDF over normalised
+    # time (empty: no motion blur), and the camera's rigid steps over the shutter, 7 floats
+    # each (position, quaternion x y z w; empty: it does not move).
+    shutter: list = field(default_factory=list)
+    motion: list = field(default_factory=list)
 
 
 @dataclass
@@ -102,6 +107,8 @@ class Lobe:
     anisotropy: float = 0.0       # Glossy BSDF convention, in [-0.99, 0.99]; needs a tangent
     rotation: float = 0.0         # of the anisotropy tangent, in turns
     diffuse_roughness: float = 0.0  # plastic: Oren-Nayar sigma of the diffuse base
+    normal: object = None         # coat, sheen: a Reg of the lobe's own normal, or None
+    group: int = 0                # its BSDF node: coat and sheen layer only their own group
 
 
 @dataclass
@@ -126,6 +133,7 @@ class World:
     projection: str = "EQUIRECTANGULAR"   # | 'MIRRORBALL'
     interpolation: str = "Linear"         # Blender's: 'Linear' | 'Closest' | 'Cubic' | 'Smart'
     to_texture: np.ndarray = field(default_factory=lambda: np.eye(3, 4))  # (3, 4) affine
+    sun: object = None                    # a Sky Texture's sun disc: a tempera._core.SunDisc
     # Cycles' ray visibility of the world.
     visible_camera: bool = True
     visible_diffuse: bool = True
@@ -158,6 +166,14 @@ class SceneData:
     # (T, 3, 4) float32: the render colour attribute per corner, only when a material has a
     # Color Attribute node.
     corner_colors: np.ndarray | None = None
+    # Motion blur: per moving object (name, (4, 4) matrix where it is baked, (M, 4, 4) world
+    # matrices at the motion steps over the shutter); tempera/motion_slices.py turns them
+    # into per-slice triangle copies, listed per slice in motion_slices (K, N) int32.
+    object_motion: list = field(default_factory=list)
+    motion_slices: np.ndarray | None = None
+    # (T, 3, 4) float32: Blender's MikkTSpace tangent (world space xyz) and bitangent sign
+    # per corner, only when a material has a tangent-space Normal Map and the meshes allow.
+    corner_tangents: np.ndarray | None = None
     # (object name, first triangle, triangle count), so that errors can name objects.
     objects: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
@@ -215,6 +231,10 @@ class SceneData:
             self.corner_colors = np.ascontiguousarray(self.corner_colors, np.float32).reshape(-1, 3, 4)
             if len(self.corner_colors) != T or not np.isfinite(self.corner_colors).all():
                 raise SceneError("corner_colors need one finite (3, 4) entry per triangle")
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents, np.float32).reshape(-1, 3, 4)
+            if len(self.corner_tangents) != T or not np.isfinite(self.corner_tangents).all():
+                raise SceneError("corner_tangents need one finite (3, 4) entry per triangle")
         if self.triangle_flags is not None:
             self.triangle_flags = np.ascontiguousarray(self.triangle_flags, np.uint8).reshape(-1)
             if len(self.triangle_flags) != T:
@@ -257,7 +277,8 @@ class SceneData:
             if not np.isfinite(values).all():
                 raise SceneError(f"material '{m.name}' has a value that is NaN or infinite")
         for m in self.materials:
-            if any(c < 0 for c in m.emission):
+            # (An emission computed per hit is clamped to 0 there.)
+            if isinstance(m.emission, (tuple, list)) and any(c < 0 for c in m.emission):
                 self.warnings.append(f"material '{m.name}': negative emission is not supported; "
                                      "used 0 there")
             for lobe in m.lobes:
@@ -305,5 +326,7 @@ class SceneData:
             self.triangle_instance = np.ascontiguousarray(self.triangle_instance[keep])
         if self.corner_colors is not None:
             self.corner_colors = np.ascontiguousarray(self.corner_colors[keep])
+        if self.corner_tangents is not None:
+            self.corner_tangents = np.ascontiguousarray(self.corner_tangents[keep])
         if self.triangle_flags is not None:
             self.triangle_flags = np.ascontiguousarray(self.triangle_flags[keep])
