@@ -43,9 +43,15 @@ def test_a_per_type_limit_stops_paths_like_max_bounces(kind, field, limit):
 
 
 def test_a_limit_on_another_type_changes_nothing():
+    """Glossy and transmission limits of 0 leave a diffuse shell's paths as they are: the
+    same image as without them, sample for sample, and the closed form E (1 + a + a^2).
+    (The core is 2e-4 low on this tessellated shell at Max Bounces 1 with or without the
+    limits: -1.1e-4 relative, mean of 6 seeds at 128 spp, SE 2e-5; hence the allowance.)"""
     snap = render(shell("diffuse", bounces=1, glossy_bounces=0, transmission_bounces=0), spp=64)
+    unlimited = render(shell("diffuse", bounces=1), spp=64)
+    np.testing.assert_array_equal(snap.image, unlimited.image)
     mean, se = mean_and_se(snap)
-    assert np.all(np.abs(mean - 1.75) < K_SIGMA * se + 1e-6), (mean, se)
+    assert np.all(np.abs(mean - 1.75) < K_SIGMA * se + 5e-4), (mean, se)
 
 
 def test_clamping_caps_each_contribution():
@@ -103,6 +109,48 @@ def test_a_lamp_without_cast_shadow_lights_through_the_blocker():
     no_shadow = render(blocker_scene(flags=hidden, cast_shadow=False), spp=32).image[CENTRE]
     gone = render(blocker_scene(flags=hidden & ~_core.TRI_VISIBLE_SHADOW), spp=32).image[CENTRE]
     assert no_shadow[..., :3].mean() == pytest.approx(gone[..., :3].mean(), rel=0.05)
+
+
+def test_transparent_shadows_pass_a_blocker_that_casts_none():
+    """With a transparent material in the scene, shadow rays take closest hits surface by
+    surface; a blocker with Shadow off is passed there as in the occlusion query, and one
+    with Shadow on still tints the light by its transparency. (A black world and one bounce:
+    the floor then sees the lamp alone, whatever the blocker's material.)"""
+    from tempera import World
+    hidden = _core.TRI_DEFAULT & ~_core.TRI_VISIBLE_CAMERA
+
+    def floor_centre(flags, transparent):
+        data = blocker_scene(flags=flags)
+        data.world, data.max_bounces = World(color=(0.0, 0.0, 0.0)), 1
+        if transparent:
+            data.materials[1] = Material("blocker", [Lobe("transparent", (0.5,) * 3)])
+        return render(data, spp=32).image[CENTRE][..., :3].mean()
+
+    lit = floor_centre(hidden & ~_core.TRI_VISIBLE_SHADOW, transparent=False)  # occlusion query
+    assert floor_centre(hidden & ~_core.TRI_VISIBLE_SHADOW, transparent=True) == pytest.approx(lit, rel=1e-3)
+    # Negative control: casting its shadow, the half-transparent blocker lets half through.
+    assert floor_centre(hidden, transparent=True) == pytest.approx(0.5 * lit, rel=0.03)
+
+
+def test_shadow_casters_move_with_motion_blur():
+    """A moving blocker's shadow is blurred over the shutter when another object casts no
+    shadow (occlusion rays then test a casters-only BVH per time slice): the same image as
+    without that object's flag. A static casters-only BVH would hold the blocker at every
+    slice at once and darken the whole swept band."""
+    def scene(other_casts):
+        data = blocker_scene()
+        data.camera.shutter = np.linspace(0, 1, 256).tolist()
+        end = np.eye(4)
+        end[0, 3] = 1.2
+        data.object_motion = [("Blocker", np.eye(4), np.stack([np.eye(4), end]))]
+        # The floor hidden from shadow rays: nothing it could shadow, only the BVH changes.
+        floor = _core.TRI_DEFAULT if other_casts else _core.TRI_DEFAULT & ~_core.TRI_VISIBLE_SHADOW
+        data.triangle_flags = np.array([floor] * 2 + [_core.TRI_DEFAULT] * 2, np.uint8)
+        return render(data, spp=32).image[..., :3]
+
+    plain, sliced = scene(True), scene(False)
+    band = (slice(8, 16), slice(8, 20))
+    assert sliced[band].mean() == pytest.approx(plain[band].mean(), rel=0.03)
 
 
 def test_transparent_film_holds_out_the_background_and_alpha_follows():
