@@ -97,3 +97,17 @@ def test_a_moving_emitter_is_not_moved_and_warned():
     still = moving_quad_scene(emission=1.0)
     still.object_motion = []
     np.testing.assert_allclose(snap.image, Renderer(still, RenderSettings(spp=4, seed=1)).run().image)
+
+
+def test_data_passes_see_a_moving_object_at_mid_shutter():
+    """The pass tracer's camera rays carry no shutter time: they trace the time slice at
+    mid-shutter (the quad centred, 1 of the 8 units wide), not every slice's copy at once
+    (the whole 5-unit sweep)."""
+    from tempera.native_scene import NativeScene
+    from tempera.passes import trace_passes
+    data = moving_quad_scene()
+    data.light_paths = {"film_transparent": True}
+    alpha = trace_passes(NativeScene(data), samples=4)["Alpha"][..., 0]
+    columns = alpha.mean(axis=0)
+    assert columns.sum() / len(columns) == pytest.approx(1 / 8, abs=0.01)
+    assert columns[len(columns) // 2] == pytest.approx(1.0, abs=0.01)
