@@ -302,6 +302,9 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
 }
 
 int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
+    // Cycles stops a shadow ray at Transparent Max Bounces surfaces; Tempera's own limit
+    // (max_bounces) caps it too.
+    const int max_passed = std::min(scene_.max_bounces, scene_.light_paths.transparent_bounces);
     int count = std::min(m, num_shadow_);
     stats_.shadow_rays += uint64_t(count);
     int kept = 0;  // compacted in place: ray j writes to index <= j
@@ -314,7 +317,7 @@ int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
         // A surface that casts no shadow (its object's Shadow visibility off) is passed as
         // if it were not there; a transparent one tints the light, up to the limit.
         bool casts = !scene_.triangle_flags || (scene_.triangle_flags[prim[j]] & kTriVisibleShadow);
-        if (casts ? shadow_passed_[j] >= scene_.max_bounces : shadow_hidden_[j] >= kMaxHiddenPasses)
+        if (casts ? shadow_passed_[j] >= max_passed : shadow_hidden_[j] >= kMaxHiddenPasses)
             continue;  // opaque past the limit
         Vec3 o = load3(&shadow_o_[3 * size_t(j)]), d = load3(&shadow_d_[3 * size_t(j)]);
         SurfaceHit hit = reconstruct_hit(scene_, prim[j], o, d);

@@ -119,9 +119,10 @@ def test_transparent_shadows_pass_a_blocker_that_casts_none():
     from tempera import World
     hidden = _core.TRI_DEFAULT & ~_core.TRI_VISIBLE_CAMERA
 
-    def floor_centre(flags, transparent):
+    def floor_centre(flags, transparent, **light_paths):
         data = blocker_scene(flags=flags)
         data.world, data.max_bounces = World(color=(0.0, 0.0, 0.0)), 1
+        data.light_paths.update(light_paths)
         if transparent:
             data.materials[1] = Material("blocker", [Lobe("transparent", (0.5,) * 3)])
         return render(data, spp=32).image[CENTRE][..., :3].mean()
@@ -130,6 +131,8 @@ def test_transparent_shadows_pass_a_blocker_that_casts_none():
     assert floor_centre(hidden & ~_core.TRI_VISIBLE_SHADOW, transparent=True) == pytest.approx(lit, rel=1e-3)
     # Negative control: casting its shadow, the half-transparent blocker lets half through.
     assert floor_centre(hidden, transparent=True) == pytest.approx(0.5 * lit, rel=0.03)
+    # Transparent Max Bounces 0 (Cycles' limit for shadow rays too): the shadow is opaque.
+    assert floor_centre(hidden, transparent=True, transparent_bounces=0) < 1e-3 * lit
 
 
 def test_shadow_casters_move_with_motion_blur():
