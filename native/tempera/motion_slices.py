@@ -9,8 +9,9 @@ quadrature of Cycles' continuous one: its mean position is exact for uniform mot
 its extent (the second moment) is off by O(1/K^2); for motion of L pixels, a moving edge
 shows as K steps L/(K-1) pixels apart.
 
-The copies keep the original's material, UVs and per-vertex data; only positions and
-normals move. The originals stay in the arrays (no slice holds them), so triangle indices
+The copies keep the original's material, UVs, per-triangle flags and per-vertex data, and
+are listed in data.objects under the original's name; only positions, normals and
+tangents move. The originals stay in the arrays (no slice holds them), so triangle indices
 of static geometry, and errors naming objects, are unchanged.
 """
 from __future__ import annotations
@@ -52,6 +53,7 @@ def add_time_slices(data, moving, transforms_at):
     # Each object's vertices, renumbered per copy.
     new_positions, new_triangles, new_normals = [data.positions], [data.triangles], [data.normals]
     copy_ids = []
+    copies = []     # objects entries of the copies: errors and the Object Index pass name them
     next_vertex, next_triangle = V, T
     per_object = []
     for i, (first, count) in enumerate(moving):
@@ -86,6 +88,7 @@ def add_time_slices(data, moving, transforms_at):
                 else:
                     extra[name].append(array[first:first + count])
             ids.append(np.arange(next_triangle, next_triangle + count))
+            copies.append((data.object_of_triangle(first), next_triangle, count))
             next_vertex += len(verts)
             next_triangle += count
         copy_ids.append(np.concatenate(ids))
@@ -96,6 +99,7 @@ def add_time_slices(data, moving, transforms_at):
         array = getattr(data, name)
         if array is not None:
             setattr(data, name, np.ascontiguousarray(np.concatenate([array] + parts)))
+    data.objects = list(data.objects) + copies
     data.motion_slices = np.stack([np.concatenate([static, ids]) for ids in copy_ids]).astype(np.int32)
 
 

@@ -107,7 +107,11 @@ def test_data_passes_see_a_moving_object_at_mid_shutter():
     from tempera.passes import trace_passes
     data = moving_quad_scene()
     data.light_paths = {"film_transparent": True}
-    alpha = trace_passes(NativeScene(data), samples=4)["Alpha"][..., 0]
+    data.object_pass_index = {"Quad": 7}
+    passes = trace_passes(NativeScene(data), samples=4)
+    alpha = passes["Alpha"][..., 0]
     columns = alpha.mean(axis=0)
     assert columns.sum() / len(columns) == pytest.approx(1 / 8, abs=0.01)
     assert columns[len(columns) // 2] == pytest.approx(1.0, abs=0.01)
+    # The slice's copy is the quad's: its Object Index.
+    assert (passes["IndexOB"][..., 0][alpha > 0.99] == 7).all()
