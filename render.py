@@ -160,6 +160,10 @@ def parse_args(argv, scene_from_blender: bool):
                      help="remlt: also write each level's own estimate, PATH with _level<k> "
                           "before the extension (.exr, or .png through the display transform)")
     add_cluster_options(p, limits)
+    # Passes and denoising (addon/passes.py, tempera/denoise.py).
+    p.add_argument("--denoise", action="store_true",
+                   help="denoise the image with Intel Open Image Denoise (pip pyoidn), guided "
+                        "by the albedo and normal passes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     check_option_values(args)
@@ -334,7 +338,9 @@ def main():
 def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     import bpy
     from addon.export.render_depsgraph import export_for_render
+    from addon.passes import compute_passes
     from addon.settings import render_settings
+    from tempera.metadata import render_metadata
     from tempera.renderer import Renderer
     from tempera.scene_data import SceneError
 
@@ -401,11 +407,20 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
         sys.stderr.write("render.py: the render failed; writing the partial image\n")
     snap = renderer.snapshot()
     stats = renderer.stats()
-    metadata = {"tempera:" + k: v for k, v in renderer.settings_dict().items() if v is not None}
-    metadata.update({"tempera:" + k: v for k, v in stats.items()})
-    metadata["tempera:scene"] = blend_name
-    metadata["tempera:export_seconds"] = export_seconds
-    metadata["Software"] = "Tempera"
+    metadata = render_metadata(renderer, stats, blend_name, export_seconds)
+    # Render passes and the film's alpha (addon/passes.py), then denoising (tempera/denoise.py).
+    passes = compute_passes(getattr(renderer, "scene", None) or data, bpy.context.view_layer,
+                            seed=settings.seed, guides=args.denoise)
+    if "Alpha" in passes:
+        snap.image[..., 3] = passes.pop("Alpha")[..., 0]
+    if args.denoise:
+        from tempera.denoise import DenoiserMissing, denoise
+        try:
+            snap.image[..., :3] = denoise(snap.image, passes["Denoising Albedo"],
+                                          passes["Denoising Normal"])
+        except DenoiserMissing as e:
+            fail(str(e))
+        metadata["tempera:denoised"] = "oidn"
     if stats.get("message"):
         warn(stats["message"])
     if stats.get("cluster_message"):
@@ -413,7 +428,7 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     pngs = [p for p in (args.output or []) + [args.write_levels or "", args.write_strategies or ""]
             if p.lower().endswith(".png")]
     view = display_view_or_fail(scene, blend_name) if pngs else None
-    written = write_outputs(args.output or [], snap, metadata, view)
+    written = write_outputs(args.output or [], snap, metadata, view, passes)
     if args.write_levels:
         try:
             written += write_level_images(args.write_levels, renderer, metadata, view)
@@ -435,7 +450,9 @@ def render(args, scene_from_blender: bool, interrupts: Interrupts) -> int:
     return EXIT_INTERRUPTED if interrupts.pending else EXIT_OK
 
 
-def write_outputs(paths, snap, metadata, view) -> list:
+def write_outputs(paths, snap, metadata, view, passes=None) -> list:
+    """Writes the image to each path (an EXR with its variance and the passes as layers,
+    a PNG through the display transform); returns the paths."""
     from tempera.color_management import write_display_png
     from tempera.image_io import write_exr
 
@@ -443,7 +460,7 @@ def write_outputs(paths, snap, metadata, view) -> list:
     try:
         for path in paths:
             if path.lower().endswith(".exr"):
-                write_exr(path, snap.image, metadata, extra={"variance": snap.variance})
+                write_exr(path, snap.image, metadata, extra={"variance": snap.variance, **(passes or {})})
             else:
                 write_display_png(path, snap.image, view)
             written.append(path)

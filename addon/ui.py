@@ -77,6 +77,7 @@ class TEMPERA_RENDER_PT_sampling(TemperaPanel, Panel):
         col.prop(props, "seed")
         col.prop(props, "use_animated_seed")
         layout.prop(props, "pixel_filter")
+        layout.prop(props, "use_denoising")
 
 
 class TEMPERA_RENDER_PT_viewport(TemperaPanel, Panel):
@@ -108,6 +109,7 @@ class TEMPERA_RENDER_PT_metropolis(TemperaPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         props = context.scene.tempera
+        layout.prop(props, "use_level_passes")
         if props.algorithm == 'REMLT':
             col = layout.column(align=True)
             col.prop(props, "levels")

@@ -33,6 +33,8 @@ class Catalog:
     instance_info: bool
     colors: bool
     uvs: bool
+    tangents: bool = False         # MikkTSpace corner tangents (a tangent-space normal map)
+    flags: bool = False            # per-triangle ray visibility / holdout flags
     dets: dict = field(default_factory=dict)   # object name -> sign of its matrix's det
 
 
@@ -61,6 +63,7 @@ def full_export(depsgraph):
         texture_coords=data.texture_coords is not None,
         instance_info=data.instance_info is not None,
         colors=data.corner_colors is not None, uvs=data.uvs is not None,
+        tangents=data.corner_tangents is not None, flags=data.triangle_flags is not None,
         dets={name: np.sign(_det3(m)) for name, m in matrices.items()})
     return data, catalog, {n: matrices[n] for n in objects}
 
@@ -103,8 +106,8 @@ def _matrix(depsgraph, name, catalog):
 def _object_arrays(depsgraph, name, matrix, catalog, log):
     """bake()'s arrays of the one object, with the scene's material ids."""
     ob = depsgraph.objects[name]
-    table = MaterialTable()
-    collector = GeometryCollector(table, log, colors=catalog.colors)
+    table = MaterialTable(getattr(depsgraph.view_layer, 'material_override', None))
+    collector = GeometryCollector(table, log, colors=catalog.colors, tangents=catalog.tangents)
     random_id = _core.object_random_id(ob.name)
     collector.add(ob, matrix, name, random_id)
     arrays = collector.bake(texture_coords=catalog.texture_coords,
@@ -115,6 +118,8 @@ def _object_arrays(depsgraph, name, matrix, catalog, log):
         raise FullExport(f"object '{name}' brings the scene's first UV map")
     if arrays["corner_colors"] is not None and not catalog.colors:
         raise FullExport(f"object '{name}' brings the scene's first colour attribute")
+    if arrays["triangle_flags"] is not None and not catalog.flags:
+        raise FullExport(f"object '{name}' brings the scene's first ray visibility or holdout")
     names = [DEFAULT_NAME if mat is None else mat.name for mat in table._materials]
     if any(n not in catalog.materials for n in names):
         raise FullExport(f"object '{name}' uses a material the scene did not have")

@@ -24,7 +24,7 @@ from .viewport_bvh import Part, SplitScene, embree_of, part_of
 # Arrays of SceneData with one row per vertex, and with one per triangle.
 VERTEX_ARRAYS = ("positions", "texture_coords")
 TRIANGLE_ARRAYS = ("triangles", "normals", "material_ids", "uvs", "corner_colors",
-                   "triangle_instance")
+                   "corner_tangents", "triangle_instance", "triangle_flags")
 
 
 class ViewportScene:
@@ -196,7 +196,10 @@ def _splice(data, key, start, stop, part, rows):
     array = getattr(data, key)
     if array is None:
         return
-    if part is None:  # the new object lacks it (no UV map, no colours): zeros, as the bake does
+    if part is None and key == "triangle_flags":  # seen by every ray, as the bake has it
+        from tempera import _core
+        part = np.full(rows, _core.TRI_DEFAULT, array.dtype)
+    elif part is None:  # the new object lacks it (no UV map, no colours): zeros, as the bake does
         part = np.zeros((rows,) + array.shape[1:], array.dtype)
     # Always a new array: workers still winding down read the old one (never in place,
     # or their triangles could index vertices their positions do not have).

@@ -17,7 +17,7 @@ from .geometry import GeometryCollector
 from .lights import export_light
 from .materials import MaterialTable
 from .motion import collect_motion
-from .render_settings import warn_unsupported_settings
+from .render_settings import light_path_settings, warn_unsupported_settings
 from .shading import OBJECT_INFO, TEXTURE_COORDS, reads_inputs
 from .warning_log import WarningLog
 from .world import export_world
@@ -41,11 +41,13 @@ def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
     motion = collect_motion(depsgraph, frame_set, log)
     if motion is not None:
         camera.shutter, camera.motion = motion.shutter, motion.camera_steps
-    materials = MaterialTable()
+    view_layer = depsgraph.view_layer
+    materials = MaterialTable(getattr(view_layer, 'material_override', None))
     geometry = GeometryCollector(materials, log, colors=_uses_color_attributes(),
                                  tangents=_uses_tangent_normal_maps())
     lights = []
     objects = {}    # name -> object, for the flags render_settings warns about
+    pass_index = {}  # instance name -> the object's Pass Index (the IndexOB pass)
 
     for inst in depsgraph.object_instances:
         if test_break is not None and test_break():
@@ -58,8 +60,10 @@ def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
             # Copy now: the iterator reuses this memory for the next instance.
             # Cycles' Random: an instance's own id, else one hashed from the object's name.
             random_id = inst.random_id if inst.is_instance else _core.object_random_id(ob.name)
-            geometry.add(ob, np.array(inst.matrix_world, np.float64), _instance_name(inst),
-                         random_id)
+            name = _instance_name(inst)
+            geometry.add(ob, np.array(inst.matrix_world, np.float64), name, random_id)
+            if ob.pass_index:
+                pass_index[name] = int(ob.pass_index)
         elif ob.type == 'LIGHT':
             light = export_light(ob, np.array(inst.matrix_world, np.float64), log)
             if light is not None:
@@ -69,7 +73,7 @@ def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
         # Curve, surface, text and metaball objects need nothing here: since Blender 3.0 the
         # depsgraph also yields their evaluated mesh as a MESH instance parented to them.
 
-    warn_unsupported_settings(scene, depsgraph.view_layer, objects.values(), log)
+    warn_unsupported_settings(scene, view_layer, objects.values(), log)
     translated = materials.translate(log)
     programs = [m.program for m in translated if m.program is not None]
     arrays = geometry.bake(texture_coords=any(reads_inputs(p, TEXTURE_COORDS) for p in programs),
@@ -85,16 +89,25 @@ def export_scene(depsgraph, *, test_break=None, frame_set=None) -> SceneData:
         corner_tangents=arrays['corner_tangents'],
         triangle_instance=arrays['triangle_instance'],
         instance_info=arrays['instance_info'],
+        triangle_flags=arrays['triangle_flags'],
+        object_pass_index=pass_index,
         objects=arrays['objects'],
         object_motion=[] if motion is None else motion.objects,
         materials=translated,
         camera=camera,
         lights=lights,
-        world=export_world(depsgraph.scene_eval.world, log),
+        world=export_world(_world(depsgraph), log),
         max_bounces=_max_bounces(scene),
         filter_width=_filter_width(scene, log),
+        light_paths=light_path_settings(scene),
         warnings=log.messages,
     )
+
+
+def _world(depsgraph):
+    """The scene's world, or the view layer's World Override (as Cycles renders it)."""
+    override = getattr(depsgraph.view_layer, 'world_override', None)
+    return override.evaluated_get(depsgraph) if override is not None else depsgraph.scene_eval.world
 
 
 def _uses_color_attributes() -> bool:

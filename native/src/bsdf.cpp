@@ -355,6 +355,22 @@ int Bsdf::ray_flags(Model model, bool reflect) {
     return 0;
 }
 
+// Cycles' bounce types (its per-type limits, per-object ray visibility): translucency
+// counts as transmission, a pass-through as transparent, sheen as diffuse (Cycles' label),
+// every specular or glossy reflection as glossy.
+ScatterType Bsdf::scatter_type(Model model, bool reflect) {
+    switch (model) {
+        case Model::Lambert:
+        case Model::OrenNayar:
+        case Model::Sheen: return ScatterType::Diffuse;
+        case Model::Translucent: return ScatterType::Transmission;
+        case Model::Reflection: return ScatterType::Glossy;
+        case Model::Glass: return reflect ? ScatterType::Glossy : ScatterType::Transmission;
+        case Model::Transparent: return ScatterType::Transparent;
+    }
+    return ScatterType::Diffuse;
+}
+
 int Bsdf::closure_flag(Model model) {
     switch (model) {
         case Model::Lambert:
@@ -435,7 +451,8 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
                 // sample()).
                 Vec3 wi_world = frame.to_world(wi);
                 if (!(wi.z > 0.f) || !(dot(wi_world, ng_) > 0.f) || is_black(c.weight)) return false;
-                out = {wi_world, c.weight, wi.z * kInvPi, false, kWorldVisibleDiffuse};
+                out = {wi_world, c.weight, wi.z * kInvPi, false, kWorldVisibleDiffuse, false,
+                       ScatterType::Diffuse};
                 return is_finite(out.weight);
             }
             break;
@@ -448,13 +465,13 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             break;
         case Model::Transparent:
             // Straight on: the ray continues as if the surface were not there.
-            out = {-wo_world_, c.weight / p_lobe, p_lobe, true, 0, true};
+            out = {-wo_world_, c.weight / p_lobe, p_lobe, true, 0, true, ScatterType::Transparent};
             return true;
         case Model::Reflection:
             if (c.delta) {
                 wi = Vec3(-wo.x, -wo.y, wo.z);
                 out = {frame.to_world(wi), c.weight * fresnel(c, wo.z) / p_lobe, p_lobe, true,
-                       kWorldVisibleGlossy};
+                       kWorldVisibleGlossy, false, ScatterType::Glossy};
                 return dot(out.wi, ng_) > 0.f;
             } else {
                 Vec3 wo_lobe = to_lobe(c, wo);
@@ -477,7 +494,8 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
             if (c.delta) {
                 out = {frame.to_world(wi), c.weight * (reflected ? c.f0 : c.b) / p_lobe,
                        p_lobe * (reflected ? F : 1.f - F), true,
-                       reflected ? kWorldVisibleGlossy : kWorldVisibleTransmission};
+                       reflected ? kWorldVisibleGlossy : kWorldVisibleTransmission, false,
+                       reflected ? ScatterType::Glossy : ScatterType::Transmission};
                 return (dot(out.wi, ng_) > 0.f) == reflected;
             }
             // A rough facet can send either branch to the other side of the macro surface;
@@ -490,8 +508,9 @@ bool Bsdf::sample(float u_lobe, float u1, float u2, BsdfSample& out) const {
     float pdf;
     Vec3 f = eval_mixture(wi_world, pdf, chosen);
     if (!(pdf > 0.f) || is_black(f)) return false;
-    out = {wi_world, f * (cos_shading(wi_world) / pdf), pdf, false,
-           ray_flags(c.model, dot(wi_world, ng_) > 0.f)};
+    bool reflect = dot(wi_world, ng_) > 0.f;
+    out = {wi_world, f * (cos_shading(wi_world) / pdf), pdf, false, ray_flags(c.model, reflect),
+           false, scatter_type(c.model, reflect)};
     return is_finite(out.weight);
 }
 

@@ -6,6 +6,7 @@
 // its albedo estimate; evaluation sums all smooth components, so the mixture pdf is exact
 // and MIS works.
 #pragma once
+#include "light_paths.h"
 #include "lobes/oren_nayar.h"
 #include "math.h"
 #include "scene.h"
@@ -22,6 +23,8 @@ struct BsdfSample {
     // 0 for a transparent pass-through, which keeps the type of the ray that arrived.
     int ray_flags = 0;
     bool pass_through = false;  // a transparent lobe: the ray goes on as if nothing were there
+    // The bounce type Cycles would count (its per-type limits, per-object ray visibility).
+    ScatterType type = ScatterType::Diffuse;
 };
 
 class Bsdf {
@@ -77,6 +80,7 @@ class Bsdf {
     int frame_of(const Lobe& lobe, bool front);
     Vec3 eval_component(const Component& c, const Vec3& wi, bool reflect, float& pdf) const;
     static int ray_flags(Model model, bool reflect);
+    static ScatterType scatter_type(Model model, bool reflect);
     static int closure_flag(Model model);
     // eval(), but for component `sampled` (a direction sample() drew from it) the bump
     // shadowing term as Cycles applies it to a sampled direction.

@@ -244,6 +244,7 @@ bool sample_light(const Scene& scene, const Vec3& p, float u_select, float u1, f
         out.environment = true;
     } else if (index < num_lamps) {
         if (!sample_lamp(scene.lamps[index], p, u1, u2, out)) return false;
+        out.unshadowed = (scene.lamps[index].flags & kLampNoShadow) != 0;
     } else {
         int e = index - num_lamps;
         int tri = scene.emitter_triangles[e];

@@ -15,6 +15,7 @@ struct LightSample {
     bool delta;       // a point lamp or an angle-0 sun: no MIS with BSDF sampling
     bool on_triangle; // the light point lies on an emissive triangle (in embree)
     Vec3 light_normal;// emissive triangle only: its geometric normal
+    bool unshadowed = false;   // a lamp with Cast Shadow off: no shadow ray
     bool environment = false;  // the world (its ray visibility selects the lobes it lights)
     int light = -1;   // index into the light distribution
 };
@@ -36,7 +37,7 @@ float environment_light_pdf(const Scene& scene, const Vec3& wi);
 // by the power heuristic against light sampling unless bsdf_pdf is 0 (a delta bounce or a
 // camera ray). escaped: the ray left the scene, so a sun can be seen.
 // mis_offset: how far before o the ray last scattered (it came straight through transparent
-// surfaces since), where the light pdf for MIS is taken.
+// surfaces, or past surfaces hidden from it, since), where the light pdf for MIS is taken.
 Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, float t_max,
                              bool camera_ray, bool escaped, float bsdf_pdf, float mis_offset = 0.f);
 

@@ -11,6 +11,30 @@ namespace tempera {
 
 namespace {
 constexpr int kRouletteDepth = 3;  // scatterings before Russian roulette may end a path
+// Surfaces hidden from a ray that it may pass in a row before it is dropped (a guard against
+// a ray stuck between coincident hidden faces; Cycles' traversal skips them without count).
+constexpr int kMaxHiddenPasses = 256;
+
+uint8_t visibility_bit(ScatterType type) {
+    switch (type) {
+        case ScatterType::Diffuse: return kTriVisibleDiffuse;
+        case ScatterType::Glossy: return kTriVisibleGlossy;
+        default: return kTriVisibleTransmission;
+    }
+}
+}
+
+bool Wavefront::past_type_limit(const PathState& ps) const {
+    const LightPaths& lp = scene_.light_paths;
+    return ps.bounces_of[int(ScatterType::Diffuse)] > lp.diffuse_bounces ||
+           ps.bounces_of[int(ScatterType::Glossy)] > lp.glossy_bounces ||
+           ps.bounces_of[int(ScatterType::Transmission)] > lp.transmission_bounces ||
+           ps.bounces_of[int(ScatterType::Transparent)] > lp.transparent_bounces;
+}
+
+void Wavefront::add_light(PathState& ps, const Vec3& value, bool direct) const {
+    const LightPaths& lp = scene_.light_paths;
+    ps.radiance += clamp_contribution(value, direct ? lp.clamp_direct : lp.clamp_indirect);
 }
 
 Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
@@ -18,7 +42,8 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
       ray_o_(3 * size_t(capacity)), ray_d_(3 * size_t(capacity)), ray_time_(capacity, 0.5f),
       ray_slot_(capacity), shadow_o_(3 * size_t(capacity)), shadow_d_(3 * size_t(capacity)),
       shadow_t_(capacity), shadow_time_(capacity, 0.5f),
-      shadow_slot_(capacity), shadow_value_(capacity), shadow_passed_(capacity) {
+      shadow_slot_(capacity), shadow_value_(capacity), shadow_passed_(capacity),
+      shadow_hidden_(capacity) {
     finished_.reserve(capacity);
     size_t registers = 0;
     for (const Material& m : scene.materials) registers = std::max(registers, m.program.registers.size());
@@ -27,7 +52,7 @@ Wavefront::Wavefront(const Scene& scene, int capacity, PathSource& source)
 }
 
 void Wavefront::set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot,
-                           const Vec3& value, int passed) {
+                           const Vec3& value, int passed, int hidden) {
     float* so = &shadow_o_[3 * size_t(j)];
     float* sd = &shadow_d_[3 * size_t(j)];
     so[0] = o.x; so[1] = o.y; so[2] = o.z;
@@ -37,6 +62,7 @@ void Wavefront::set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int 
     shadow_slot_[j] = slot;
     shadow_value_[j] = value;
     shadow_passed_[j] = passed;
+    shadow_hidden_[j] = hidden;
 }
 
 void Wavefront::push_ray(int slot, const Vec3& o, const Vec3& d) {
@@ -57,6 +83,10 @@ bool Wavefront::begin_path(int slot) {
     ps.bsdf_pdf = 0.f;
     ps.mis_offset = 0.f;
     ps.ray_flag = kWorldVisibleCamera;
+    for (int& n : ps.bounces_of) n = 0;
+    ps.ray_visibility = kTriVisibleCamera;
+    ps.camera_chain = true;
+    ps.hidden_passes = 0;
     const Camera& cam = scene_.camera;
     float lens_u = 0.5f, lens_v = 0.5f;
     if (cam.has_lens()) {
@@ -110,29 +140,53 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         tri = -1;
         t_max = ps.clip;
     }
+    bool direct = ps.depth <= 1;  // clamping: what the camera sees and direct light
     if (scene_.has_lamps())
-        ps.radiance += ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0,
-                                                         tri < 0, ps.bsdf_pdf, ps.mis_offset);
+        add_light(ps, ps.beta * lamp_emission_along_ray(scene_, o, d, t_max, ps.depth == 0, tri < 0,
+                                                        ps.bsdf_pdf, ps.mis_offset),
+                  direct);
     if (tri < 0) {
         const Environment& env = scene_.environment;
-        if (env.seen_by(ps.ray_flag)) {
+        bool held_out = ps.camera_chain && scene_.light_paths.film_transparent;
+        if (env.seen_by(ps.ray_flag) && !held_out) {
             float w = 1.f;
             if (ps.bsdf_pdf > 0.f && scene_.environment_is_light)
                 w = power_heuristic(ps.bsdf_pdf, environment_light_pdf(scene_, d));
-            ps.radiance += ps.beta * env.radiance(d) * w;
+            add_light(ps, ps.beta * env.radiance(d) * w, direct);
         }
         finished_.push_back(slot);
         return;
+    }
+    if (scene_.triangle_flags) {
+        uint8_t flags = scene_.triangle_flags[tri];
+        if (!(flags & ps.ray_visibility)) {  // hidden from this ray: it goes on past
+            if (++ps.hidden_passes > kMaxHiddenPasses) {
+                finished_.push_back(slot);
+                return;
+            }
+            ps.mis_offset += hit.t;  // the light pdf stays the last scattering point's
+            if (ps.depth == 0) ps.clip -= hit.t;
+            Vec3 side = dot(d, hit.ng) > 0.f ? hit.ng : -hit.ng;
+            push_ray(slot, offset_ray_origin(hit.p, side), d);
+            return;
+        }
+        if ((flags & kTriHoldout) && ps.camera_chain) {  // held out: black, alpha 0 (passes)
+            finished_.push_back(slot);
+            return;
+        }
     }
     const Material& mat = scene_.materials[scene_.triangle_records[size_t(tri)].material];
     if (mat.emits()) {
         float w = 1.f;
         if (ps.bsdf_pdf > 0.f)
             w = power_heuristic(ps.bsdf_pdf, emitter_pdf(scene_, tri, d, hit.t + ps.mis_offset, hit.ng));
-        ps.radiance += ps.beta * surface_emission(scene_, mat, tri, hit.b1, hit.b2, d, ps.depth) * w;
+        add_light(ps, ps.beta * surface_emission(scene_, mat, tri, hit.b1, hit.b2, d, ps.depth) * w,
+                  direct);
     }
     // Cycles' max_bounces = B allows B + 1 scatterings; the last one still sees emission.
-    if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0)) {
+    // The per-type limits stop a path the same way.
+    if (ps.depth > scene_.max_bounces || (!mat.per_hit && mat.num_lobes == 0) ||
+        past_type_limit(ps)) {
         finished_.push_back(slot);
         return;
     }
@@ -164,7 +218,11 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         if (!is_black(f)) {
             float w = ls.delta ? 1.f : power_heuristic(ls.pdf, bsdf_pdf);
             Vec3 value = ps.beta * f * ls.radiance * (bsdf.cos_shading(ls.wi) * w / ls.pdf);
-            if (!is_black(value) && is_finite(value)) {
+            value = clamp_contribution(value, ps.depth == 0 ? scene_.light_paths.clamp_direct
+                                                            : scene_.light_paths.clamp_indirect);
+            if (ls.unshadowed && is_finite(value)) {  // Cast Shadow off: never occluded
+                ps.radiance += value;
+            } else if (!is_black(value) && is_finite(value)) {
                 Vec3 side = dot(ls.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
                 Vec3 origin = offset_ray_origin(hit.p, side);
                 Vec3 dir = ls.wi;
@@ -205,6 +263,12 @@ void Wavefront::shade(int slot, int tri, const Vec3& o, const Vec3& d) {
         ps.mis_offset = 0.f;
     }
     ps.depth += 1;
+    ps.bounces_of[int(bs.type)] += 1;
+    if (bs.type != ScatterType::Transparent) {  // a pass-through keeps the ray's type
+        ps.camera_chain = false;
+        ps.ray_visibility = visibility_bit(bs.type);
+    }
+    ps.hidden_passes = 0;
     if (bs.ray_flags != 0) ps.ray_flag = bs.ray_flags;  // a pass-through keeps the ray's type
     Vec3 side = dot(bs.wi, hit.ng) > 0.f ? hit.ng : -hit.ng;
     push_ray(slot, offset_ray_origin(hit.p, side), bs.wi);
@@ -238,6 +302,9 @@ int Wavefront::intersect_done(const int32_t* prim, int n) {
 }
 
 int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
+    // Cycles stops a shadow ray at Transparent Max Bounces surfaces; Tempera's own limit
+    // (max_bounces) caps it too.
+    const int max_passed = std::min(scene_.max_bounces, scene_.light_paths.transparent_bounces);
     int count = std::min(m, num_shadow_);
     stats_.shadow_rays += uint64_t(count);
     int kept = 0;  // compacted in place: ray j writes to index <= j
@@ -247,10 +314,15 @@ int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
             paths_[slot].radiance += shadow_value_[j];
             continue;
         }
-        if (shadow_passed_[j] >= scene_.max_bounces) continue;  // opaque past the limit
+        // A surface that casts no shadow (its object's Shadow visibility off) is passed as
+        // if it were not there; a transparent one tints the light, up to the limit.
+        bool casts = !scene_.triangle_flags || (scene_.triangle_flags[prim[j]] & kTriVisibleShadow);
+        if (casts ? shadow_passed_[j] >= max_passed : shadow_hidden_[j] >= kMaxHiddenPasses)
+            continue;  // opaque past the limit
         Vec3 o = load3(&shadow_o_[3 * size_t(j)]), d = load3(&shadow_d_[3 * size_t(j)]);
         SurfaceHit hit = reconstruct_hit(scene_, prim[j], o, d);
-        Vec3 value = shadow_value_[j] * shadow_transmittance(scene_, hit, d, registers_.data(), hit_lobes_);
+        Vec3 value = shadow_value_[j];
+        if (casts) value *= shadow_transmittance(scene_, hit, d, registers_.data(), hit_lobes_);
         if (is_black(value)) continue;
         Vec3 origin = offset_ray_origin(hit.p, dot(d, hit.ng) > 0.f ? hit.ng : -hit.ng);
         float tfar = shadow_t_[j] - dot(origin - o, d);
@@ -258,7 +330,8 @@ int Wavefront::shadow_hits_done(const int32_t* prim, int m) {
             paths_[slot].radiance += value;
             continue;
         }
-        set_shadow(kept++, origin, d, tfar, slot, value, shadow_passed_[j] + 1);
+        set_shadow(kept++, origin, d, tfar, slot, value, shadow_passed_[j] + (casts ? 1 : 0),
+                   shadow_hidden_[j] + (casts ? 0 : 1));
     }
     num_shadow_ = kept;
     return kept;
@@ -270,6 +343,7 @@ int Wavefront::occlusion_done(const int32_t* occluded, int m) {
     for (int j = 0; j < count; ++j)
         if (occluded[j] != 0) paths_[shadow_slot_[j]].radiance += shadow_value_[j];  // -1: clear
     num_shadow_ = 0;
+    const float exposure = scene_.light_paths.exposure;
     // Finished paths are scattered over the slots, and their samples over the film: fetch
     // both ahead (perf: the first loads of each were a quarter of the film's time).
     constexpr int kPathAhead = 8, kFilmAhead = 4;
@@ -283,7 +357,7 @@ int Wavefront::occlusion_done(const int32_t* occluded, int m) {
             source_.prefetch_finish(finished_[i + kFilmAhead], paths_[finished_[i + kFilmAhead]].camera);
         int slot = finished_[i];
         stats_.paths += 1;
-        source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance);
+        source_.finish_path(slot, paths_[slot].camera, paths_[slot].radiance * exposure);
     }
     restart_.swap(finished_);
     finished_.clear();

@@ -96,14 +96,24 @@ class Wavefront {
         float clip = 0;       // the camera ray's length (clip_end); beyond it the ray escapes
         int ray_flag = 0;     // the current ray's type (kWorldVisible* bits) for the world
         float time = 0.5f;    // normalised shutter time (motion blur)
-        // The distance the ray has come straight through transparent surfaces since it
-        // scattered: the light pdf for MIS is that of the scattering point.
+        // The distance the ray has come straight through transparent surfaces, or past
+        // surfaces hidden from it, since it scattered: the light pdf for MIS is that of the
+        // scattering point.
         float mis_offset = 0;
+        // Light Paths (light_paths.h): scatterings per ScatterType, the TriangleFlag bit the
+        // current ray tests, whether only pass-throughs came since the camera, and the hidden
+        // surfaces passed in a row.
+        int bounces_of[4] = {0, 0, 0, 0};
+        uint8_t ray_visibility = 0;
+        bool camera_chain = true;
+        int hidden_passes = 0;
     };
+    bool past_type_limit(const PathState& ps) const;
+    void add_light(PathState& ps, const Vec3& value, bool direct) const;
     bool begin_path(int slot);
     void push_ray(int slot, const Vec3& o, const Vec3& d);
     void set_shadow(int j, const Vec3& o, const Vec3& d, float tfar, int slot, const Vec3& value,
-                    int passed);
+                    int passed, int hidden = 0);
     void shade(int slot, int tri, const Vec3& o, const Vec3& d);
     float dim(int slot, int bounce, int k) {
         return source_.sample(slot, kDimsCamera + bounce * kDimsPerBounce + k);
@@ -120,6 +130,7 @@ class Wavefront {
     std::vector<int32_t> shadow_slot_;
     std::vector<Vec3> shadow_value_;
     std::vector<int32_t> shadow_passed_;   // transparent surfaces each shadow ray passed
+    std::vector<int32_t> shadow_hidden_;   // and surfaces that cast no shadow (Light Paths)
     int num_shadow_ = 0;
     std::vector<int32_t> finished_, restart_;  // paths that ended this step
     std::vector<float> registers_;             // a per-hit material's register file

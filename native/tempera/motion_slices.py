@@ -9,8 +9,9 @@ quadrature of Cycles' continuous one: its mean position is exact for uniform mot
 its extent (the second moment) is off by O(1/K^2); for motion of L pixels, a moving edge
 shows as K steps L/(K-1) pixels apart.
 
-The copies keep the original's material, UVs and per-vertex data; only positions and
-normals move. The originals stay in the arrays (no slice holds them), so triangle indices
+The copies keep the original's material, UVs, per-triangle flags and per-vertex data, and
+are listed in data.objects under the original's name; only positions, normals and
+tangents move. The originals stay in the arrays (no slice holds them), so triangle indices
 of static geometry, and errors naming objects, are unchanged.
 """
 from __future__ import annotations
@@ -52,13 +53,15 @@ def add_time_slices(data, moving, transforms_at):
     # Each object's vertices, renumbered per copy.
     new_positions, new_triangles, new_normals = [data.positions], [data.triangles], [data.normals]
     copy_ids = []
+    copies = []     # objects entries of the copies: errors and the Object Index pass name them
     next_vertex, next_triangle = V, T
     per_object = []
     for i, (first, count) in enumerate(moving):
         tris = data.triangles[first:first + count]
         verts, local = np.unique(tris, return_inverse=True)
         per_object.append((first, count, verts, local.reshape(tris.shape)))
-    extra = {name: [] for name in ("material_ids", "uvs", "texture_coords", "triangle_instance", "corner_colors")}
+    extra = {name: [] for name in ("material_ids", "uvs", "texture_coords", "triangle_instance", "corner_colors",
+                                   "triangle_flags", "corner_tangents")}
     for j in range(k):
         tau = j / (k - 1)
         ids = []
@@ -75,8 +78,17 @@ def add_time_slices(data, moving, transforms_at):
                 array = getattr(data, name)
                 if array is None:
                     continue
-                extra[name].append(array[verts] if name == "texture_coords" else array[first:first + count])
+                if name == "texture_coords":
+                    extra[name].append(array[verts])
+                elif name == "corner_tangents":   # world-space tangents turn with the object
+                    t = array[first:first + count].astype(np.float64)
+                    xyz = t[..., :3] @ m[:3, :3].T
+                    xyz /= np.maximum(np.linalg.norm(xyz, axis=-1, keepdims=True), 1e-30)
+                    extra[name].append(np.concatenate([xyz, t[..., 3:]], axis=-1).astype(np.float32))
+                else:
+                    extra[name].append(array[first:first + count])
             ids.append(np.arange(next_triangle, next_triangle + count))
+            copies.append((data.object_of_triangle(first), next_triangle, count))
             next_vertex += len(verts)
             next_triangle += count
         copy_ids.append(np.concatenate(ids))
@@ -87,6 +99,7 @@ def add_time_slices(data, moving, transforms_at):
         array = getattr(data, name)
         if array is not None:
             setattr(data, name, np.ascontiguousarray(np.concatenate([array] + parts)))
+    data.objects = list(data.objects) + copies
     data.motion_slices = np.stack([np.concatenate([static, ids]) for ids in copy_ids]).astype(np.int32)
 
 
@@ -179,13 +192,17 @@ def apply(data) -> None:
         add_time_slices(data, moving, lambda i, tau: interpolate(steps[i][1], tau) @ steps[i][0])
 
 
-def build_slice_scenes(data, rtcore_scene, mesh_construction):
-    """One embree scene per time slice, and its primitive-to-triangle map."""
+def build_slice_scenes(data, rtcore_scene, mesh_construction, keep=None):
+    """One embree scene per time slice, and its primitive-to-triangle map; keep: a mask of
+    the triangles to hold (the shadow casters), or None for all."""
     scenes, maps = [], []
     probe = np.zeros((1, 3), np.float32)
     for ids in data.motion_slices:
+        if keep is not None:
+            ids = ids[keep[ids]]
         scene = rtcore_scene.EmbreeScene()
-        mesh_construction.TriangleMesh(scene, data.positions, np.ascontiguousarray(data.triangles[ids]))
+        if len(ids):
+            mesh_construction.TriangleMesh(scene, data.positions, np.ascontiguousarray(data.triangles[ids]))
         scene.run(probe, np.array([[0, 0, 1]], np.float32))   # build now, before workers share it
         scenes.append(scene)
         maps.append(np.ascontiguousarray(ids, np.int32))
@@ -229,3 +246,18 @@ class TimeSlicedTracer:
         out = np.empty(n, np.int32)
         out[order] = sorted_out
         return out
+
+
+class SliceTracer:
+    """embreex's run() against one time slice, for rays without shutter times of their own
+    (the pass tracer's camera rays, at mid-shutter)."""
+
+    def __init__(self, scene, ids):
+        self.scene, self.ids = scene, ids
+
+    def run(self, origins, directions, dists=None, query="INTERSECT"):
+        if query != "INTERSECT":
+            return self.scene.run(origins, directions, dists=dists, query=query)
+        prim = (self.scene.run(origins, directions) if dists is None
+                else self.scene.run(origins, directions, dists=dists))
+        return np.where(prim >= 0, self.ids[prim], -1).astype(np.int32)

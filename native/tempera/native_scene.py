@@ -98,6 +98,19 @@ def scene_radius(data: SceneData) -> float:
     return float(max(0.5 * np.linalg.norm(hi - lo), 1e-3))
 
 
+def light_path_settings(core, data: SceneData) -> None:
+    """Cycles' Light Paths settings and per-triangle flags into the core scene
+    (native/src/light_paths.h), before any integrator is made."""
+    record = _core.LightPaths()
+    for name, value in data.light_paths.items():
+        if not hasattr(record, name):
+            raise SceneError(f"unknown light path setting '{name}'")
+        setattr(record, name, value)
+    core.light_paths = record
+    if data.triangle_flags is not None:
+        core.set_triangle_flags(data.triangle_flags)
+
+
 class NativeScene:
     """The embree scene and the core scene of one SceneData, ready for workers."""
 
@@ -149,12 +162,26 @@ class NativeScene:
             world_texture=data.world.texture,
             max_bounces=int(data.max_bounces), scene_radius=radius,
             filter_width=float(data.filter_width), splat_filter=bool(splat_filter))
+        light_path_settings(self.core, data)
         self.embree = embree if embree is not None else embree_scene(data)
         self.slices = None
         if data.motion_slices is not None:
             import embreex.mesh_construction as mesh_construction
             import embreex.rtcore_scene as rtcore_scene
             self.slices = motion_slices.build_slice_scenes(data, rtcore_scene, mesh_construction)
+        # Occlusion rays test only the triangles that cast shadows (Cycles' Shadow
+        # visibility): a BVH of those alone, per time slice with motion blur. (The closest-hit
+        # steps of transparent shadows trace everything; the core passes the others.)
+        self.shadow_embree, self.shadow_slices = self.embree, self.slices
+        casts = (None if data.triangle_flags is None
+                 else (data.triangle_flags & _core.TRI_VISIBLE_SHADOW) != 0)
+        if casts is not None and not casts.all():
+            if self.slices is None:
+                self.shadow_embree = EmbreeMesh(data.positions, data.triangles[casts])
+            else:
+                self.shadow_embree = None
+                self.shadow_slices = motion_slices.build_slice_scenes(
+                    data, rtcore_scene, mesh_construction, keep=casts)
         # Something emits: a lamp with power, an emissive triangle (the core appends those
         # to the lamps' records) or the world.
         self.has_light = bool((powers > 0).any() or self.core.num_lights > len(records)
@@ -167,6 +194,22 @@ class NativeScene:
             return self.embree
         return motion_slices.TimeSlicedTracer(*self.slices, worker)
 
+    def still_tracer(self):
+        """What rays at mid-shutter trace with (the pass tracer's, whose camera rays carry no
+        time): embree's scene, or with moving objects the slice nearest mid-shutter."""
+        if self.slices is None:
+            return self.embree
+        scenes, maps = self.slices
+        mid = int(round(0.5 * (len(scenes) - 1)))
+        return motion_slices.SliceTracer(scenes[mid], maps[mid])
+
+    def shadow_tracer_for(self, worker):
+        """What a worker's occlusion rays trace with: tracer_for(), but of the triangles that
+        cast shadows only."""
+        if self.shadow_slices is None:
+            return self.shadow_embree
+        return motion_slices.TimeSlicedTracer(*self.shadow_slices, worker)
+
     @property
     def width(self) -> int:
         return int(self.data.camera.width)
@@ -177,15 +220,15 @@ class NativeScene:
 
 
 class EmbreeMesh:
-    """embree's scene of a SceneData's triangles, its BVH built, with what must outlive it:
-    embree reads its own copy of the arrays in place (embree_geometry.py says why not
-    embreex's TriangleMesh)."""
+    """embree's scene of triangles (indices into positions), its BVH built, with what must
+    outlive it: embree reads its own copy of the arrays in place (embree_geometry.py says
+    why not embreex's TriangleMesh)."""
 
-    def __init__(self, data: SceneData):
+    def __init__(self, positions: np.ndarray, triangles: np.ndarray):
         import embreex.rtcore_scene as rtcore_scene
 
-        if data.num_triangles:
-            self.scene, self._buffers = attach_triangles(data.positions, data.triangles)
+        if len(triangles):
+            self.scene, self._buffers = attach_triangles(positions, triangles)
         else:
             self.scene, self._buffers = rtcore_scene.EmbreeScene(), None
         self.run = self.scene.run   # the bound method: no wrapper call per batch
@@ -196,4 +239,4 @@ class EmbreeMesh:
 
 def embree_scene(data: SceneData) -> EmbreeMesh:
     """embree's scene of data's triangles, its BVH built (anything with embreex's run())."""
-    return EmbreeMesh(data)
+    return EmbreeMesh(data.positions, data.triangles)

@@ -208,10 +208,20 @@ class Renderer:
         settings.validate()
         if settings.max_bounces is not None:
             data.max_bounces = settings.max_bounces
+            # Tempera's own limit replaces all of Cycles' Light Paths limits.
+            for name in ("diffuse_bounces", "glossy_bounces", "transmission_bounces",
+                         "transparent_bounces"):
+                data.light_paths.pop(name, None)
         self.settings = settings
         pixels = int(data.camera.width) * int(data.camera.height) if data.camera else 0
         check_memory(settings, pixels, int(data.max_bounces))
         if settings.algorithm == "bdpt":
+            limits = [f"{k} {v}" for k, v in sorted(data.light_paths.items())
+                      if k.endswith("_bounces") and v < int(data.max_bounces)]
+            if limits:
+                data.warnings.append(f"bdpt: the per-type bounce limits ({', '.join(limits)}) are "
+                                     "not followed by bidirectional paths; Max Bounces alone "
+                                     "limits them")
             missing = bdpt_unsupported(data)
             if missing:
                 data.warnings.append(f"bdpt: {', '.join(missing)} not supported by bidirectional "
@@ -280,6 +290,7 @@ class Renderer:
         """The wavefront loop. Only the worker's own calls write its state (embree reads its
         ray buffers, which nothing else reads), and they hold its lock; stop() is atomic."""
         embree = self.scene.tracer_for(worker)     # embree, or its time slices (motion blur)
+        shadow_embree = self.scene.shadow_tracer_for(worker)   # the shadow casters only
         o, d = worker.ray_origins, worker.ray_directions
         so, sd, st = worker.shadow_origins, worker.shadow_directions, worker.shadow_tfar
         no_occlusion = np.zeros(0, np.int32)
@@ -297,14 +308,15 @@ class Renderer:
             with lock:
                 m = worker.intersect_done(prim)
             if m and self._transparent_shadows:
-                # Closest hits, transparent surface by surface (the copy: tfar is written).
+                # Closest hits, transparent surface by surface (the copy: tfar is written);
+                # every triangle, as the core passes those that cast no shadow.
                 while m:
                     hits = embree.run(so[:m], sd[:m], dists=st[:m].copy())
                     with lock:
                         m = worker.shadow_hits_done(hits)
                 occluded = no_occlusion
             else:
-                occluded = (embree.run(so[:m], sd[:m], dists=st[:m], query="OCCLUDED") if m
+                occluded = (shadow_embree.run(so[:m], sd[:m], dists=st[:m], query="OCCLUDED") if m
                             else no_occlusion)
             with lock:
                 n = worker.occlusion_done(occluded)
@@ -527,6 +539,17 @@ def bdpt_unsupported(data: SceneData) -> list:
         missing.append("emission that varies over a surface")
     if any(lobe.kind == 'transparent' for m in data.materials for lobe in m.lobes):
         missing.append("transparent surfaces (Transparent BSDF, alpha)")
+    defaults = _core.LightPaths()
+    changed = sorted(k for k, v in data.light_paths.items()
+                     if not k.endswith("_bounces") and getattr(defaults, k) != v)
+    if changed:
+        missing.append("the Light Paths and Film settings " + ", ".join(changed))
+    if data.triangle_flags is not None and (data.triangle_flags != _core.TRI_DEFAULT).any():
+        missing.append("per-object ray visibility and holdout")
+    if any(m.holdout > 0 for m in data.materials):
+        missing.append("the Holdout shader")
+    if any(not light.cast_shadow for light in data.lights):
+        missing.append("a lamp without Cast Shadow")
     w = data.world
     if isinstance(w, World):  # (not a bare colour)
         if w.sun is not None:

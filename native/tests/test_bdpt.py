@@ -305,3 +305,20 @@ def test_a_scene_bdpt_does_not_model_warns_and_renders_with_path_tracing(box):
     # Negative control: the box itself (nothing BDPT lacks) stays bidirectional.
     plain = Renderer(copy.deepcopy(box), RenderSettings(algorithm="bdpt", spp=1, seed=3, threads=2, batch=1024))
     assert plain.settings.algorithm == "bdpt"
+
+
+def test_light_path_settings_bdpt_does_not_follow_are_named(box):
+    """Film exposure changes the image: BDPT hands such a scene to the path tracer. A
+    per-type bounce limit below Max Bounces only warns (BDPT keeps Max Bounces alone); one at
+    Max Bounces binds nothing and says nothing."""
+    data = copy.deepcopy(box)
+    data.light_paths = {"exposure": 2.0}
+    r = Renderer(data, RenderSettings(algorithm="bdpt", spp=1, seed=3, threads=2, batch=1024))
+    assert r.settings.algorithm == "pt" and any("exposure" in w for w in data.warnings)
+    data = copy.deepcopy(box)
+    data.light_paths = {"diffuse_bounces": 1, "glossy_bounces": data.max_bounces}
+    r = Renderer(data, RenderSettings(algorithm="bdpt", spp=1, seed=3, threads=2, batch=1024))
+    assert r.settings.algorithm == "bdpt"
+    assert [w for w in data.warnings if "bounce limits" in w] == [
+        "bdpt: the per-type bounce limits (diffuse_bounces 1) are not followed by bidirectional "
+        "paths; Max Bounces alone limits them"]

@@ -8,7 +8,7 @@ the Principled BSDF's coat and sheen layers come before the lobes they cover.
 from dataclasses import dataclass, field, replace
 
 from tempera import Lobe
-from tempera.shading import Reg
+from tempera.shading import Reg, is_varying
 
 from .graph import source, where
 
@@ -20,6 +20,7 @@ BLACK = (0.0, 0.0, 0.0)
 class Closure:
     lobes: list = field(default_factory=list)
     emission: object = BLACK
+    holdout: float = 0.0    # the Holdout shader's weight (a constant; the film's alpha loses it)
 
 
 def _is_zero(v):
@@ -85,8 +86,9 @@ class ClosureCompiler:
                       f"distribution; rendered as GGX")
         return distribution == 'MULTI_GGX'
 
-    def scaled(self, closure, w):
-        """The closure times w, its lobes and its emission."""
+    def scaled(self, closure, w, holdout_w=None):
+        """The closure times w, its lobes and its emission; its holdout (a constant) times
+        holdout_w if given, else times w when w is a constant."""
         lobes = []
         for lobe in closure.lobes:
             weight = self.v.math('MULTIPLY', lobe.weight, w)
@@ -98,7 +100,9 @@ class ClosureCompiler:
             emission = (tuple(c * ew for c in emission)
                         if not isinstance(emission, Reg) and not isinstance(ew, Reg)
                         else self.v.vop('SCALE', emission, ew))
-        return Closure(lobes, emission)
+        hw = w if holdout_w is None else holdout_w
+        holdout = closure.holdout * hw if closure.holdout and not isinstance(hw, Reg) else closure.holdout
+        return Closure(lobes, emission, holdout)
 
     def added(self, a, b):
         if a.emission == BLACK:
@@ -109,7 +113,7 @@ class ClosureCompiler:
             emission = self.v.vmath('ADD', a.emission, b.emission)
         else:
             emission = tuple(x + y for x, y in zip(a.emission, b.emission))
-        return Closure(a.lobes + b.lobes, emission)
+        return Closure(a.lobes + b.lobes, emission, a.holdout + b.holdout)
 
     # Node handlers, one per supported node.type (see HANDLERS)
 
@@ -210,8 +214,8 @@ class ClosureCompiler:
                              roughness=self._in(node, 'Roughness', context))])
 
     def holdout(self, node, context):
-        self.warn(f"Holdout {where(node, context)} is not supported; rendered as black")
-        return Closure()
+        # Black, and seen from the camera it cuts its weight out of the film's alpha.
+        return Closure(holdout=1.0)
 
     def emission(self, node, context):
         return Closure([], self._emission(node, context, 'Color', 'Strength'))
@@ -221,6 +225,11 @@ class ClosureCompiler:
         a = self.closure(node.inputs[1], context)
         b = self.closure(node.inputs[2], context)
         fa, fb = self.v.math('SUBTRACT', 1.0, fac), fac
+        if is_varying(fac) and (a.holdout or b.holdout):
+            self.warn(f"Mix Shader {where(node, context)} mixes a holdout by a factor that varies "
+                      f"over the surface; the holdout uses the socket's typed-in factor")
+            hb = min(max(float(node.inputs['Fac'].default_value), 0.0), 1.0)
+            return self.added(self.scaled(a, fa, 1.0 - hb), self.scaled(b, fb, hb))
         return self.added(self.scaled(a, fa), self.scaled(b, fb))
 
     def add_shader(self, node, context):
