@@ -73,6 +73,14 @@ class ClosureCompiler:
             return self.v.vmath('MULTIPLY', color, self.v.convert(strength, 'VALUE', 'RGBA'))
         return tuple(c * strength for c in color)
 
+    def _tangent(self, node, context, name, anisotropy):
+        """The Tangent input as the material's anisotropy tangent, or, unlinked, the warning
+        that anisotropy (input `name`) renders isotropic."""
+        if self.v.linked(node.inputs['Tangent'], context):
+            self.v.tangent = self._in(node, 'Tangent', context)
+        else:
+            self._no_tangent(node, context, name, anisotropy)
+
     def _no_tangent(self, node, context, name, value):
         if isinstance(value, Reg) or value != 0.0:
             self.warn(f"{node.bl_label} {where(node, context)} input '{name}' needs a tangent "
@@ -125,10 +133,7 @@ class ClosureCompiler:
     def glossy(self, node, context):
         self._normal(node, context)
         roughness = self._in(node, 'Roughness', context)
-        if self.v.linked(node.inputs['Tangent'], context):
-            self.v.tangent = self._in(node, 'Tangent', context)
-        else:
-            self._no_tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
+        self._tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
         return Closure([Lobe('glossy', color=self._in(node, 'Color', context), roughness=roughness,
                              anisotropy=self._in(node, 'Anisotropy', context),
                              rotation=self._in(node, 'Rotation', context),
@@ -152,10 +157,7 @@ class ClosureCompiler:
         at 0 and 82 degrees."""
         self._normal(node, context)
         roughness = self._in(node, 'Roughness', context)
-        if self.v.linked(node.inputs['Tangent'], context):
-            self.v.tangent = self._in(node, 'Tangent', context)
-        else:
-            self._no_tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
+        self._tangent(node, context, 'Anisotropy', self._in(node, 'Anisotropy', context))
         if not _is_zero(self._in(node, 'Thin Film Thickness', context)):
             self.warn(f"Metallic BSDF {where(node, context)} input 'Thin Film Thickness' is not "
                       f"supported; rendered without thin film")
@@ -255,10 +257,7 @@ class ClosureCompiler:
         multiscatter = self._distribution(node, context, roughness)
         tint = get('Specular Tint')
         anisotropy, rotation = get('Anisotropic'), get('Anisotropic Rotation')
-        if v.linked(node.inputs['Tangent'], context):
-            v.tangent = get('Tangent')
-        else:
-            self._no_tangent(node, context, 'Anisotropic', anisotropy)
+        self._tangent(node, context, 'Anisotropic', anisotropy)
         dielectric = v.math('SUBTRACT', 1.0, metallic)
         shared = dict(roughness=roughness, anisotropy=anisotropy, rotation=rotation,
                       multiscatter=multiscatter)
