@@ -1,3 +1,4 @@
+#include "binding_types.h"
 #include "bdpt_bindings.h"
 
 #include <nanobind/ndarray.h>
@@ -16,9 +17,6 @@ namespace tempera {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-using NoGil = nb::call_guard<nb::gil_scoped_release>;
 
 double mis_exponent(const std::string& heuristic) {
     if (heuristic == "power") return 2.0;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "binding_types.h"
 #include "bdpt_bindings.h"
 #include "bsdf_bindings.h"
 #include "film_bindings.h"
@@ -28,9 +29,6 @@ using namespace tempera;
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-using NoGil = nb::call_guard<nb::gil_scoped_release>;
 
 template <typename T>
 void require_size(const In<T>& a, size_t n, const char* what) {

@@ -1,3 +1,4 @@
+#include "binding_types.h"
 #include "bsdf_bindings.h"
 
 #include <nanobind/ndarray.h>
@@ -19,8 +20,6 @@ namespace tempera {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
 
 Vec3 vec3_of(const In<float>& a, const char* what) {
     if (a.size() != 3) throw std::invalid_argument(std::string(what) + " must have 3 components");

@@ -1,3 +1,4 @@
+#include "binding_types.h"
 #include "mlt_bindings.h"
 
 #include <nanobind/ndarray.h>
@@ -20,9 +21,6 @@ namespace tempera {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-using NoGil = nb::call_guard<nb::gil_scoped_release>;
 
 Combine parse_combine(const std::string& s) {
     if (s == "mis") return Combine::Mis;

@@ -1,3 +1,4 @@
+#include "binding_types.h"
 #include "pass_bindings.h"
 
 #include <nanobind/ndarray.h>
@@ -14,9 +15,6 @@ namespace tempera {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-using NoGil = nb::call_guard<nb::gil_scoped_release>;
 
 struct PyPassTracer {
     nb::object scene_ref;  // keeps the Python Scene alive

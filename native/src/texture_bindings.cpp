@@ -1,3 +1,4 @@
+#include "binding_types.h"
 #include "texture_bindings.h"
 
 #include <nanobind/ndarray.h>
@@ -21,8 +22,6 @@ namespace tempera {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
 using Rows = nb::ndarray<nb::numpy, float>;
 
 // A new (n, k) float32 numpy array that owns its memory.
@@ -110,7 +109,7 @@ void bind_image_texture(nb::module_& m) {
              })
         .def("__setstate__",
              [](ImageTexture* self,
-                const std::tuple<In<float>, nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu>,
+                const std::tuple<In<float>, In<uint8_t>,
                                  bool, bool, bool>& state) {
                  const In<float>& texels = std::get<0>(state);
                  const auto& bytes = std::get<1>(state);

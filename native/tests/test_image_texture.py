@@ -187,3 +187,22 @@ def test_byte_texels_are_their_values_at_a_quarter_of_the_memory():
                 as_floats.lookup_filtered(u, v, 0.2, interpolation, extension), atol=5e-3)
         ratio = as_bytes.memory_bytes / as_floats.memory_bytes
         assert 0.24 < ratio < 0.27, ratio
+
+
+@pytest.mark.parametrize("kind", ["float", "bytes"])
+def test_pickling_keeps_the_texture(kind):
+    """A cluster's workers receive textures pickled: the copy is the same texture (its
+    storage, size, mip levels and every lookup), for float images and 8-bit ones."""
+    import pickle
+
+    rng = np.random.default_rng(4)
+    texels = rng.random((5, 7, 4)).astype(np.float32)
+    if kind == "bytes":
+        texels = (texels * 255).astype(np.uint8)
+    tex = _core.ImageTexture(texels, srgb_encoded=kind == "bytes")
+    copy = pickle.loads(pickle.dumps(tex))
+    assert (copy.stores_bytes, copy.width, copy.height, copy.num_levels) == (
+        tex.stores_bytes, tex.width, tex.height, tex.num_levels)
+    assert copy.stores_bytes == (kind == "bytes")
+    u, v = rng.random(64).astype(np.float32), rng.random(64).astype(np.float32)
+    np.testing.assert_array_equal(copy.lookup(u, v, I.Cubic, E.Repeat), tex.lookup(u, v, I.Cubic, E.Repeat))
