@@ -289,10 +289,11 @@ float emitter_pdf(const Scene& scene, int triangle, const Vec3& wi, float dist, 
 namespace {
 
 // lamp_hits over the lamps [begin, end): writes at most end - begin hits. mis_offset: how far
-// before o the ray last scattered, where the light pdf is taken.
+// before o the ray last scattered, where the light pdf is taken; with_pdf false leaves
+// light_pdf 0 (a camera ray or a delta bounce weights nothing by it: no work per ray).
 int lamp_hits_range(const Scene& scene, size_t begin, size_t end, const Vec3& o, const Vec3& d,
                     float t_max, bool camera_ray, bool escaped, LampHit* out,
-                    float mis_offset = 0.f) {
+                    float mis_offset = 0.f, bool with_pdf = true) {
     int count = 0;
     int visibility = camera_ray ? kLampVisibleCamera : kLampVisibleBounces;
     for (size_t i = begin; i < end; ++i) {
@@ -312,8 +313,9 @@ int lamp_hits_range(const Scene& scene, size_t begin, size_t end, const Vec3& o,
         }
         Vec3 le = lamp_radiance(lamp, o, d);
         if (is_black(le)) continue;
-        float light_pdf = scene.light_pmf[i] * lamp_direction_pdf(lamp, o - d * mis_offset, d,
-                                                                  t + mis_offset);
+        float light_pdf = with_pdf ? scene.light_pmf[i] * lamp_direction_pdf(lamp, o - d * mis_offset,
+                                                                             d, t + mis_offset)
+                                   : 0.f;
         out[count++] = {int(i), t, le, light_pdf};
     }
     return count;
@@ -335,7 +337,7 @@ Vec3 lamp_emission_along_ray(const Scene& scene, const Vec3& o, const Vec3& d, f
     for (size_t first = 0; first < scene.lamps.size(); first += kBatch) {
         size_t last = std::min(first + kBatch, scene.lamps.size());
         int n = lamp_hits_range(scene, first, last, o, d, t_max, camera_ray, escaped, hits,
-                                mis_offset);
+                                mis_offset, bsdf_pdf > 0.f);
         for (int k = 0; k < n; ++k) {
             float weight = bsdf_pdf > 0.f ? power_heuristic(bsdf_pdf, hits[k].light_pdf) : 1.f;
             total += hits[k].radiance * weight;
